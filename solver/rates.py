@@ -128,6 +128,8 @@ def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alph
         g00 = g01 = g10 = g11 = 0.0  # sum (u_j - u_i)_a (grad W)_b V_j
         sx = sz = 0.0  # sum grad W V_j
         px = pz = 0.0  # sum (p_j - p_b) L_j grad W V_j
+        tx = tz = 0.0  # sum (p_j - p_i) grad W V_j (the difference form, gas particles)
+        zi = d[i] * ce[i]
         diff = 0.0
         ax = az = 0.0
         heat = 0.0
@@ -138,18 +140,38 @@ def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alph
             r2 = dx * dx + dz * dz
             if r2 >= r2max:
                 continue
-            fv = f(np.sqrt(r2), h) * va[j]
+            rij = np.sqrt(r2)
+            fv = f(rij, h) * va[j]
             wx, wz = fv * dx, fv * dz
+            pj = pe[j]
             du = vx[j] - vx[i]
             dw = vy[j] - vy[i]
+            cross = ph[j] != ph[i] and kind[j] != WALL
+            if cross:
+                # gas-water pair: the neighbour's pressure and velocity through the interface state
+                # of the acoustic Riemann problem along e = (x_j - x_i)/|x_ij| (module docstring)
+                zj = d[j] * ce[j]
+                ex, ez = -dx / rij, -dz / rij
+                ul = vx[i] * ex + vy[i] * ez
+                ur = vx[j] * ex + vy[j] * ez
+                pstar = (zj * pe[i] + zi * pj + zi * zj * (ul - ur)) / (zi + zj)
+                ustar = (zi * ul + zj * ur + pe[i] - pj) / (zi + zj)
+                pj = 2.0 * pstar - pe[i]
+                # u_j -> 2 U* - u_i, U* = u* e + the mean tangential velocity
+                tgx = 0.5 * (du + 2.0 * vx[i]) - 0.5 * (ul + ur) * ex
+                tgz = 0.5 * (dw + 2.0 * vy[i]) - 0.5 * (ul + ur) * ez
+                du = 2.0 * (ustar * ex + tgx) - 2.0 * vx[i]
+                dw = 2.0 * (ustar * ez + tgz) - 2.0 * vy[i]
             g00 += du * wx
             g01 += du * wz
             g10 += dw * wx
             g11 += dw * wz
             sx += wx
             sz += wz
-            px += (pe[j] - p_b) * (l00[j] * wx + l01[j] * wz)
-            pz += (pe[j] - p_b) * (l10[j] * wx + l11[j] * wz)
+            px += (pj - p_b) * (l00[j] * wx + l01[j] * wz)
+            pz += (pj - p_b) * (l10[j] * wx + l11[j] * wz)
+            tx += (pj - pe[i]) * wx
+            tz += (pj - pe[i]) * wz
             cbar = 0.5 * (ce[i] + ce[j])
             inv_r2 = 1.0 / r2
             if kind[j] != WALL and ph[j] == ph[i]:
@@ -157,7 +179,9 @@ def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alph
                 psiz = -2.0 * (d[j] - d[i]) * dz * inv_r2 - (gz[i] + gz[j])
                 diff += cbar * (psix * wx + psiz * wz)
             vdot = du * dx + dw * dz  # (u_j - u_i).(x_i - x_j) = -(u_j - u_i).(x_j - x_i)
-            if monaghan:
+            if cross:
+                visc = 0.0  # the Riemann state carries the interface dissipation
+            elif monaghan:
                 mu = -h * vdot / (r2 + 0.01 * h * h)  # h (u_i - u_j).(x_i - x_j)/(r^2 + 0.01 h^2)
                 visc = (alpha * cbar * mu - beta * mu * mu) if mu < 0.0 else 0.0
             else:
@@ -167,8 +191,12 @@ def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alph
             az += visc * wz
             heat += 0.5 * visc * (du * wx + dw * wz)
         div = l00[i] * g00 + l01[i] * g01 + l10[i] * g10 + l11[i] * g11
-        gpx = (pe[i] - p_b) * (l00[i] * sx + l01[i] * sz) + px
-        gpz = (pe[i] - p_b) * (l10[i] * sx + l11[i] * sz) + pz
+        if ph[i] == 1:
+            gpx = l00[i] * tx + l01[i] * tz
+            gpz = l10[i] * tx + l11[i] * tz
+        else:
+            gpx = (pe[i] - p_b) * (l00[i] * sx + l01[i] * sz) + px
+            gpz = (pe[i] - p_b) * (l10[i] * sx + l11[i] * sz) + pz
         hoop = vx[i] / x[i]
         out[0, i] = vx[i]
         out[1, i] = vy[i]
