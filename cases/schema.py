@@ -39,6 +39,12 @@ class Domain(_Strict):
     sponge: float | None = Field(
         None, ge=0.0, le=1.0e3, description="sponge width next to each wall, m (default 10 dx)"
     )
+    sponge_velocity: bool = Field(
+        True,
+        description="true: the sponge relaxes velocity, density and energy (an acoustic absorber that "
+        "also holds the water at rest); false: density and energy only (a pressure-release absorber "
+        "that lets a bubble's net outflow into the layer, method.md §6)",
+    )
     mirror_z: float | None = Field(
         None, ge=-1.0e3, le=1.0e3,
         description="explicit domains: z of a symmetry plane that replaces the bottom boundary (must equal z_min)",
@@ -172,6 +178,11 @@ class Numerics(_Strict):
     alpha: float = Field(0.02, ge=0.0, le=5.0, description="artificial viscosity alpha")
     beta: float = Field(0.0, ge=0.0, le=10.0, description="Monaghan beta (monaghan form only)")
     viscous_heating: bool = False
+    background_pressure: float | None = Field(
+        None, ge=0.0, le=1.0e10,
+        description="p_b of the water's pressure gradient (solver/rates.py), Pa; default the ambient "
+        "pressure at z = 0",
+    )
     shifting: bool = True
     vas: VAS = Field(default_factory=VAS)
 

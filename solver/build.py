@@ -271,7 +271,7 @@ def build(case) -> Model:
         grid_box=(-pad, z_min - pad, r_max + pad, z_max + pad),
         z_mirror=z_m,
         box=(r_max, z_min, z_max),
-        sponge={"width": width, "walls": walls,
+        sponge={"width": width, "walls": walls, "velocity": case.domain.sponge_velocity,
                 "sigma_max": SPONGE_STRENGTH * c_water / width if width > 0 else 0.0},
         gravity=gravity,
         p_ref=p_ref,

@@ -20,14 +20,15 @@ from solver.kernel import f, w
 @njit(cache=True, parallel=True)
 def refresh_eos(rho, e, mat, mat_kind, mat_par, p, c, phase, sound):
     """p_i = p(rho_i, e_i) and, when ``sound``, c_i = c(rho_i, e_i) of each particle's material
-    (method.md §7)."""
+    (method.md §7), and the phase flag of solver/rates.py: 0 liquid, 1 polytropic bubble gas,
+    2 JWL detonation products."""
     for i in prange(rho.shape[0]):
         k = mat_kind[mat[i]]
         par = mat_par[mat[i]]
         p[i] = eos.pressure(k, par, rho[i], e[i])
         if sound:
             c[i] = eos.sound_speed(k, par, rho[i], e[i])
-        phase[i] = 1 if eos.is_gas(k) else 0
+        phase[i] = 1 if k == eos.POLYTROPIC else (2 if k == eos.JWL else 0)
 
 
 @njit(cache=True)
@@ -144,12 +145,14 @@ def shift(n, ext, ph, kind, ptr, nbr, h, dx0, coef, cap, z_m):
 
 
 @njit(cache=True)
-def sponge(y, mat, mat_kind, mat_par, dt, r_max, z_min, z_max, width, walls, sigma_max, p_ref, rho_ref, gravity):
+def sponge(y, mat, mat_kind, mat_par, dt, r_max, z_min, z_max, width, walls, sigma_max, p_ref, rho_ref, gravity,
+           velocity):
     """Sponge layers next to the walls (method.md §6): inside a layer of width L_s, relax
     u -> 0 and (rho, e) -> the ambient state with rate sigma = sigma_max s^2, s in [0, 1] the
     depth into the layer (0 at its inner edge, 1 at the wall), applied as the exact exponential
     factor exp(-sigma dt) so it is unconditionally stable. ``walls`` flags (outer, bottom, top).
-    The ambient state is the hydrostatic pressure p_ref - rho_ref g z with e = 0."""
+    The ambient state is the hydrostatic pressure p_ref - rho_ref g z with e = 0. ``velocity``
+    False leaves u alone (the pressure-release layer of ``cases.schema.Domain.sponge_velocity``)."""
     for i in prange(y.shape[1]):
         k = mat_kind[mat[i]]
         if eos.is_gas(k):
@@ -167,7 +170,8 @@ def sponge(y, mat, mat_kind, mat_par, dt, r_max, z_min, z_max, width, walls, sig
         fac = math.exp(-sigma_max * s * s * dt)
         p_amb = p_ref - rho_ref * gravity * y[1, i]
         rho_amb = eos.density(k, mat_par[mat[i]], p_amb, 0.0)
-        y[2, i] *= fac
-        y[3, i] *= fac
+        if velocity:
+            y[2, i] *= fac
+            y[3, i] *= fac
         y[4, i] = rho_amb + (y[4, i] - rho_amb) * fac
         y[5, i] *= fac

@@ -14,7 +14,8 @@ Two neighbour passes per evaluation, both gathers over the real particles:
    2.7 % of the background pressure at h/dx = 1.3 and pushed a hydrostatic column at 70 m/s^2).
 2. ``rates``: with u, p, rho, c of all neighbours,
      <div u>_i  = sum_j (u_j - u_i) . L_i grad_i W_ij V_j
-     <grad p>_i = sum_j ((p_i - p_b) L_i + (p_j - p_b) L_j) grad_i W_ij V_j
+     <grad p>_i = sum_j ((p_i - p_b) L_i + (p_j - p_b) L_j) grad_i W_ij V_j   (water)
+     <grad p>_i = L_i sum_j (p_j - p_i) grad_i W_ij V_j                       (bubble gas)
      drho/dt = -rho_i <div u>_i - rho_i u_r,i / r_i + delta h sum_j phi_ij cbar_ij psi_ij . grad_i W_ij V_j
      du/dt   = -<grad p>_i / rho_i + g + sum_j (rho_j / rhobar_ij) Pi_ij grad_i W_ij V_j
      de/dt   = -(p_i / rho_i) (<div u>_i + u_r,i / r_i)  [+ viscous heating, optional]
@@ -25,6 +26,36 @@ Two neighbour passes per evaluation, both gathers over the real particles:
    approaching pairs, Pi_ij = (alpha cbar mu_ij - beta mu_ij^2), mu_ij = h (u_i - u_j).(x_i - x_j) /
    (|x_ij|^2 + 0.01 h^2). Optional viscous heating de_i/dt += -1/2 sum_j (rho_j/rhobar) Pi_ij
    (u_i - u_j) . grad_i W_ij V_j (positive for approaching pairs).
+
+   Gas-water pairs (the bubble interface; P-2 leaves their coupling open). With the plain sums
+   a coarse bubble (R0 = 5 dx, p_g0 = 4.92 MPa against 0.11 MPa of water, gas 10 kg/m^3) ejected
+   its interface gas particles at 700-1000 m/s within 3 us: the initial pressure jump, spread
+   over h, gave them Delta p / (rho_g h) ~ 3e8 m/s^2 while the water did not move (measured in
+   the session of 2026-12-13; physical interface speeds are 10-50 m/s), and the water next to
+   the gas took part of the gas's expansion rate into its <div u> and went to -3 MPa. So for
+   a pair of different phases (walls excluded) the neighbour's pressure and velocity enter both
+   sums as their reflection through the interface state of the linearised (acoustic) Riemann
+   problem along e = (x_j - x_i)/|x_ij|, with impedances Z = rho c:
+     p* = (Z_j p_i + Z_i p_j + Z_i Z_j (u_i - u_j).e) / (Z_i + Z_j),
+     u* = (Z_i u_i.e + Z_j u_j.e + p_i - p_j) / (Z_i + Z_j),  U* = u* e + tangential mean,
+     p_j -> 2 p* - p_i,  u_j -> 2 U* - u_i
+   (a linear field gives p* and U* at the midpoint, so this keeps the operators' consistency;
+   the form follows the Riemann-SPH of Zhang, Hu & Adams 2017, used here only across the
+   interface). Since Z_water >> Z_gas, water sees the gas as a pressure p* ~ p_gas acting on its
+   own velocity field, and gas sees the water as a moving wall. No artificial viscosity on these
+   pairs (the Riemann state carries the dissipation). Gas particles take the difference form
+   <grad p>_i = L_i sum_j (p_j - p_i) grad_i W_ij V_j: it is zero for a uniform gas pressure
+   whatever the particle disorder, where the symmetric sum leaves an error of order
+   (p_i - p_b)/rho_g per unit disorder, 100 x that of water at the same pressure. Water keeps the
+   symmetric (momentum-conserving) form, and so do the JWL detonation products: the difference
+   form has no pair repulsion, and in the products (1630 kg/m^3 at 7 GPa, expanding 100-fold) it
+   let particles pair up -- the 1 m x 2 m tank of tests/service/conftest.py blew up at 0.83 ms
+   with it (gas particles at 12 km/s, one at 180 GPa from 0.45 ms) and at 0.31 ms without the
+   Riemann coupling, and ran its 1 ms in 315 steps with the symmetric form (2026-12-15). The
+   phase flag (solver/motion.py refresh_eos) tells them apart: 0 liquid, 1 bubble gas, 2 products;
+   the bubble gas kept the difference form because the symmetric one, with p_b or with the
+   absolute pressure, lost the coarse bubble (R -30 % at 0.5 ms, resp. R_max -12 % instead of -7 %
+   against Keller-Miksis, tests/solver/test_bubble.py's CYCLE run).
 
    The pressure gradient is taken of the gauge pressure p - p_b with p_b = p_ref, the ambient
    pressure at z = 0 (the background pressure of the paper's Tait EOS, eq. 7). A constant leaves

@@ -64,6 +64,7 @@ class Stepper:
         self.grid = neighbours.Grid(*model.grid_box, 2.0 * model.h).args()
         self.visc = (num.alpha, num.beta, num.viscosity == "monaghan", num.viscous_heating)
         self.delta = num.delta
+        self.p_b = model.p_ref if num.background_pressure is None else num.background_pressure
         self.cfl = case.time.cfl
         self.integrator = case.time.integrator
         self.phase = np.zeros(model.parts.n, np.int64)
@@ -110,7 +111,7 @@ class Stepper:
         alpha, beta, monaghan, heating = self.visc
         return rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, l00, l01, l10, l11, gx, gz,
                            self.h, self.delta, alpha, beta, monaghan, heating, self.model.gravity,
-                           self.model.p_ref)
+                           self.p_b)
 
     # -- one step -------------------------------------------------------------------------------
     def step(self, dt_max: float, observe=None) -> float:
@@ -143,7 +144,7 @@ class Stepper:
         if sp["width"] > 0.0 and sp["walls"]:
             flags = np.array([w in sp["walls"] for w in ("outer", "bottom", "top")])
             motion.sponge(y, P.mat, m.mat_kind, m.mat_par, dt, m.box[0], m.box[1], m.box[2], sp["width"],
-                          flags, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity)
+                          flags, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"])
         vas.adapt(self)  # split/merge of gas particles after the full step (method.md §8)
         m.t += dt
         m.step += 1

@@ -81,26 +81,39 @@ def test_run_writes_bubble_rows_and_vas_counters():
     assert sink.layout["bubbles"] == ["lower", "upper"]
 
 
+# The coarse cycle of the acceptance test: bubble-single with the z = 0 plane as a symmetry plane
+# (gravity off: buoyancy moves a 15 mm bubble ~0.1 mm in one 3 ms cycle), walls 4 R_max from the
+# centre with a pressure-release sponge of 0.8 R_max, R0 = 5 dx.
+CYCLE = {"resolution.dx": 6.0e-4, "resolution.h_factor": 2.0, "environment.gravity": False,
+         "domain.r_max": 0.06, "domain.z_min": 0.0, "domain.z_max": 0.06, "domain.mirror_z": 0.0,
+         "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "time.t_end": 3.4e-3,
+         "output.gauge_dt": 5e-6, "output.snapshot_times": [k * 1.0e-4 for k in range(1, 34)]}
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured 2026-12-13 (benchmarks/bubble_single.txt): no SPH run of bubble-single gets past 0.11 ms "
-    "of the 3 ms cycle; dx 1.2 mm, h/dx 2.0 blows up at 0.102 ms with VAS (R -27 % against Keller-Miksis "
-    "at 0.1 ms) and at 0.057 ms without; gas particles next to the axis reach 1000+ m/s and negative "
-    "density. Measured causes: split daughters get 5-15x their mothers' acceleration from the "
-    "<grad p>^L2 operator at the gas's high p/rho, and the hoop rate u_r/r is not in the time step"))
+    "measured 2026-12-13 (CYCLE config, Riemann gas-water coupling, pressure-release sponge): "
+    "R tracks Keller-Miksis to -3..-4 % up to 1 ms but R_max is 13.4 mm at ~1.2-1.3 ms against "
+    "KM 14.4 mm at 1.41 ms (-7 % R, -10..-15 % time), and the run blows up at 1.94 ms in the "
+    "collapse (negative-pressure clumps in the water next to the axis above the bubble)"))
 def test_single_bubble_cycle_against_keller_miksis():
-    dx = 1.2e-3
-    case = cases.load("bubble-single", {
-        "resolution.dx": dx, "domain.r_max": 0.06, "domain.z_min": -0.06, "domain.z_max": 0.06,
-        "domain.sponge": 0.012, "time.t_end": 3.5e-3, "output.gauge_dt": 5e-6,
-        "output.snapshot_times": [k * 1.0e-4 for k in range(1, 36)]})
+    """R_max and its time within 5 % of Keller-Miksis of the same initial state (the discrete gas
+    volume, p_g0, gamma, p_inf, rho0 and the Tait sound speed of the built model), the first
+    collapse within 10 %, no NaN and no lost particles through collapse and rebound, and >= 95 %
+    of the gas particle areas (all snapshots) inside the VAS band [alpha_m, alpha_s) V0
+    (tolerances from the issue)."""
+    case = cases.load("bubble-single", CYCLE)
+    dx = case.resolution.dx
     model = build(case)
     gas0 = model.parts.bubble >= 0
-    volume0 = float(np.sum(model.parts.m[gas0] / model.parts.rho[gas0]))
+    volume0 = 2.0 * float(np.sum(model.parts.m[gas0] / model.parts.rho[gas0]))  # both halves
+    mass0 = model.parts.m.sum()
     sink = MemorySink()
-    run(model, sink)
+    out = run(model, sink)
+    assert out["status"] == "successful", out
+    assert math.isclose(model.parts.m.sum(), mass0, rel_tol=1e-12)
     t, vol = sink.series("bubbles", "volume")
-    assert np.all(np.isfinite(vol))
+    assert np.all(np.isfinite(vol)) and t[-1] >= case.time.t_end - 1e-9
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
     env = case.environment
     scene = Scene(radius=(3.0 * volume0 / (4.0 * np.pi)) ** (1.0 / 3.0), pressure=case.bubbles[0].pressure,
