@@ -76,6 +76,10 @@ def run(label: str, sets: list[str]) -> None:
 
 
 NOTES = """
+-riemann: the default numerics after the gas-water pairs were coupled through the acoustic Riemann
+  state (solver/rates.py, which also applies to the JWL products against water); every other row
+  was run before that change. At 5 particles per radius it moved the 1 m peak by -1 % and the
+  window impulse by +2 %.
 N: fluid particles at the end (the volume adaptive scheme splits and merges the products).
 wall s, Mp-st/s: these runs were made one thread each (NUMBA_NUM_THREADS=1) on the shared 2-core
   machine at a load of 2-9, so they rank the runs only; benchmarks/throughput.txt has the 2-core
