@@ -1,4 +1,4 @@
-"""bubble-single with the SPH model against Keller-Miksis: two resolutions, two h/dx, VAS on/off.
+"""bubble-single with the SPH model against Keller-Miksis: two resolutions.
 
 For each run: the equivalent radius R(t) = (3 V / 4 pi)^(1/3) of the bubble volume history (P-12)
 against the Keller-Miksis solution of the same initial state (the discrete gas volume of the
@@ -6,7 +6,15 @@ built model gives R0; p_g0, gamma, p_inf at the centre, rho0 and the Tait sound 
 built water), the relative error of R at common times, R_max and its time where the run gets
 there, how far the run got (t reached, or the blow-up message), splits, merges and wall time.
 
-Runs (dx, h/dx, VAS): (1.2 mm, 2.0, on), (0.8 mm, 2.0, on), (1.2 mm, 1.3, on), (1.2 mm, 2.0, off).
+Every run uses the z = 0 plane as a symmetry plane with gravity off (buoyancy moves this 15 mm
+bubble ~0.1 mm over the 3 ms cycle), h/dx = 2.0 and VAS on; the walls stand L from the centre
+with a pressure-release sponge of 12 mm (0.8 R_max; the library case has L = 0.105 m = 7 R_max).
+Runs (dx, L): (1.0 mm, 0.06 m), (1.0 mm, 0.12 m), (0.6 mm, 0.12 m). The first two show the
+domain effect: the inner edge of a pressure-release sponge is a surface held at p_inf, and the
+incompressible Rayleigh-Plesset equation of a water shell out to that radius R_d reaches R_max
+at 1.28 ms for R_d = 50 mm, 1.40 ms for 120 mm and 1.47 ms unbounded (same R_max): the water
+inside R_d is the whole inertia. The (1.0 mm, 0.12 m) run is tests/solver/test_bubble.py's
+acceptance configuration.
 Usage: .venv/bin/python benchmarks/bubble_single.py
 Writes benchmarks/bubble_single.txt (the printed table) and benchmarks/bubble_single.png.
 The numbers in the .txt were measured on the project's 2-core machine while other jobs ran, so
@@ -26,11 +34,10 @@ from solver.sink import MemorySink
 from solver.tiers.bubble_ode import Scene, solve
 
 HERE = Path(__file__).parent
-T_END = 3.5e-3  # past the Keller-Miksis first collapse (2.9 ms) and into the rebound
-WALL_BUDGET = 400.0  # s of wall time per run; a run still going then is stopped (should_stop)
+T_END = 3.4e-3  # past the Keller-Miksis first collapse (2.86 ms) and into the rebound
+WALL_BUDGET = 2400.0  # s of wall time per run; a run still going then is stopped (should_stop)
 
-
-RUNS = [(1.2e-3, 2.0, True), (0.8e-3, 2.0, True), (1.2e-3, 1.3, True), (1.2e-3, 2.0, False)]
+RUNS = [(1.0e-3, 0.06), (1.0e-3, 0.12), (0.6e-3, 0.12)]
 
 
 def keller_miksis(model, times):
@@ -39,7 +46,7 @@ def keller_miksis(model, times):
     case = model.case
     b = case.bubbles[0]
     gas = model.parts.bubble >= 0
-    volume = float(np.sum(model.parts.m[gas] / model.parts.rho[gas]))
+    volume = 2.0 * float(np.sum(model.parts.m[gas] / model.parts.rho[gas]))  # both halves
     r0 = (3.0 * volume / (4.0 * np.pi)) ** (1.0 / 3.0)
     env = case.environment
     p_inf = env.p_atm + case.water.rho0 * env.g * (env.depth - b.z)
@@ -49,9 +56,11 @@ def keller_miksis(model, times):
     return block.R[:, 0], extrema, r0
 
 
-def run(dx: float, h_factor: float, vas: bool):
-    case = cases.load("bubble-single", {"resolution.dx": dx, "resolution.h_factor": h_factor, "time.t_end": T_END,
-                                         "numerics.vas.enabled": vas, "output.gauge_dt": 5.0e-6})
+def run(dx: float, size: float):
+    case = cases.load("bubble-single", {
+        "resolution.dx": dx, "resolution.h_factor": 2.0, "environment.gravity": False, "time.t_end": T_END,
+        "domain.r_max": size, "domain.z_min": 0.0, "domain.z_max": size, "domain.mirror_z": 0.0,
+        "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "gauges.0.r": 0.03, "output.gauge_dt": 5.0e-6})
     model = solver.build(case)
     times = np.arange(0.0, T_END + 2.5e-6, 5.0e-6)
     km_all, extrema, r0 = keller_miksis(model, times)
@@ -67,7 +76,7 @@ def run(dx: float, h_factor: float, vas: bool):
     t, vol = sink.series("bubbles", "volume")
     radius = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
     km = np.interp(t, times, km_all)
-    return {"dx": dx, "h_factor": h_factor, "vas": vas, "tk": times, "km_all": km_all, "t": t, "R": radius, "km": km, "extrema": extrema, "r0": r0, "status": status,
+    return {"dx": dx, "size": size, "tk": times, "km_all": km_all, "t": t, "R": radius, "km": km, "extrema": extrema, "r0": r0, "status": status,
             "wall": wall, "steps": model.step, "n": model.parts.n, "n0": model.info["n_fluid"],
             "split": model.counters["n_split"], "merge": model.counters["n_merge"], "t_reached": model.t}
 
@@ -76,7 +85,7 @@ def report(res) -> list[str]:
     t, R, km = res["t"], res["R"], res["km"]
     km_max = next((e for e in res["extrema"] if e[2] == "max"), None)
     km_min = next((e for e in res["extrema"] if e[2] == "min"), None)
-    lines = [f"dx = {res['dx'] * 1e3:.2f} mm, h/dx = {res['h_factor']}, VAS {'on' if res['vas'] else 'off'}: "
+    lines = [f"dx = {res['dx'] * 1e3:.2f} mm (R0 = {res['r0'] / res['dx']:.1f} dx), walls at L = {res['size']:.3f} m: "
              f"{res['n0']} particles at start, "
              f"{res['n']} at the end; R0 (discrete) = {res['r0'] * 1e3:.3f} mm"]
     lines.append(f"  reached t = {res['t_reached'] * 1e3:.4f} ms in {res['steps']} steps, wall {res['wall']:.0f} s; "
@@ -85,16 +94,23 @@ def report(res) -> list[str]:
     if km_max:
         lines.append(f"  Keller-Miksis: R_max = {km_max[3] * 1e3:.3f} mm at {km_max[0] * 1e3:.3f} ms"
                      + (f", first collapse at {km_min[0] * 1e3:.3f} ms" if km_min else ""))
+    if km_max and t.size:
+        k = int(np.argmax(R))
+        lines.append(f"  SPH: R_max = {R[k] * 1e3:.3f} mm ({100 * (R[k] / km_max[3] - 1):+.1f} %) at "
+                     f"{t[k] * 1e3:.3f} ms ({100 * (t[k] / km_max[0] - 1):+.1f} %)")
+        after = t > t[k]
+        if km_min and after.any() and t[-1] > km_min[0]:
+            kc = int(np.argmin(np.where(after, R, np.inf)))
+            lines.append(f"  SPH: first collapse R = {R[kc] * 1e3:.3f} mm at {t[kc] * 1e3:.3f} ms "
+                         f"({100 * (t[kc] / km_min[0] - 1):+.1f} %; Keller-Miksis R_min {km_min[3] * 1e3:.3f} mm)")
     if t.size:
         err = (R - km) / km
-        for tq in (2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 1.4e-3, 2e-3, 2.9e-3, 3.5e-3):
+        for tq in (5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 1.4e-3, 2e-3, 2.5e-3, 2.8e-3, 3.2e-3):
             k = int(np.searchsorted(t, tq))
             if k < t.size and abs(t[k] - tq) < 1e-5:
                 lines.append(f"    t = {t[k] * 1e3:6.3f} ms: R_SPH = {R[k] * 1e3:7.3f} mm, R_KM = {km[k] * 1e3:7.3f} mm, "
                              f"error {100 * err[k]:+6.1f} %")
-        k = int(np.argmax(R))
-        lines.append(f"  SPH: largest R = {R[k] * 1e3:.3f} mm at {t[k] * 1e3:.3f} ms "
-                     f"(max |error| over the run {100 * np.max(np.abs(err)):.1f} %)")
+        lines.append(f"  max |error of R| over the run {100 * np.max(np.abs(err)):.1f} %")
     return lines
 
 
@@ -106,12 +122,12 @@ def main():
 
     out = []
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for dx, h_factor, vas in RUNS:
-        res = run(dx, h_factor, vas)
+    for dx, size in RUNS:
+        res = run(dx, size)
         out += report(res)
         print("\n".join(report(res)), flush=True)
         line, = ax.plot(res["t"] * 1e3, res["R"] * 1e3,
-                        label=f"SPH dx={dx * 1e3:.1f} mm, h/dx={h_factor}, VAS {'on' if vas else 'off'}")
+                        label=f"SPH dx={dx * 1e3:.1f} mm, L={size:.3f} m")
         ax.plot(res["tk"] * 1e3, res["km_all"] * 1e3, "--", color=line.get_color(), lw=0.8)
     ax.plot([], [], "k--", lw=0.8, label="Keller-Miksis, same initial state (dashed)")
     ax.set_xlabel("t (ms)")

@@ -57,6 +57,14 @@ Two neighbour passes per evaluation, both gathers over the real particles:
    absolute pressure, lost the coarse bubble (R -30 % at 0.5 ms, resp. R_max -12 % instead of -7 %
    against Keller-Miksis, tests/solver/test_bubble.py's CYCLE run).
 
+   The hoop rate u_r/r (P-2) of a particle closer to the axis than r_axis = dx/2 (the first
+   lattice column) is u_r/r_axis + (1 - r/r_axis) du_r/dr, with du_r/dr the renormalised
+   gradient of this pass: it equals u_r/r to O(r^2) for a smooth field (u_r is odd in r, so
+   u_r/r -> du_r/dr on the axis) and stays bounded when a particle comes within a tiny r of the
+   axis, where u_r/r multiplied the noise of u_r by 1/r: a coarse bubble (tests/solver/
+   test_bubble.py's CYCLE at dx = 1 mm) blew up in its collapse at 2.33 ms with a gas particle at
+   r = 0.035 mm (u_r/r = 3.6e5 /s, 0.36 per step) going to negative density (2026-12-15).
+
    The pressure gradient is taken of the gauge pressure p - p_b with p_b = p_ref, the ambient
    pressure at z = 0 (the background pressure of the paper's Tait EOS, eq. 7). A constant leaves
    the continuous gradient unchanged and keeps the pair terms antisymmetric (momentum conserved),
@@ -148,10 +156,12 @@ def ghost_copy(n, kind, src, sr, sz, l00, l01, l10, l11, gx, gz, l_wall):
 
 
 @njit(cache=True, parallel=True, fastmath=FAST)
-def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alpha, beta, monaghan, heating, gravity, p_b=0.0):
+def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alpha, beta, monaghan, heating, gravity, p_b,
+          r_axis):
     """Pass 2: time derivatives of the state rows (r, z, u_r, u_z, rho, e) of the real
     particles (P-2), as one (6, n) array. ``p_b``: the background pressure taken out of <grad p>
-    (Stepper.evaluate passes p_ref; 0 gives the absolute-pressure form)."""
+    (Stepper.evaluate passes p_ref; 0 gives the absolute-pressure form). ``r_axis``: the radius
+    below which the hoop rate u_r/r is blended into its on-axis limit (module docstring)."""
     x, y, vx, vy, d, pe, ce, va = ext[X], ext[Z], ext[VX], ext[VZ], ext[RHO], ext[P], ext[C], ext[V]
     out = np.empty((6, n))
     r2max = 4.0 * h * h
@@ -228,7 +238,10 @@ def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alph
         else:
             gpx = (pe[i] - p_b) * (l00[i] * sx + l01[i] * sz) + px
             gpz = (pe[i] - p_b) * (l10[i] * sx + l11[i] * sz) + pz
-        hoop = vx[i] / x[i]
+        if x[i] >= r_axis:
+            hoop = vx[i] / x[i]
+        else:  # near the axis: blend towards the limit u_r/r -> du_r/dr (module docstring)
+            hoop = vx[i] / r_axis + (1.0 - x[i] / r_axis) * (l00[i] * g00 + l01[i] * g01)
         out[0, i] = vx[i]
         out[1, i] = vy[i]
         out[2, i] = -gpx / d[i] + ax

@@ -111,7 +111,7 @@ class Stepper:
         alpha, beta, monaghan, heating = self.visc
         return rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, l00, l01, l10, l11, gx, gz,
                            self.h, self.delta, alpha, beta, monaghan, heating, self.model.gravity,
-                           self.p_b)
+                           self.p_b, 0.5 * self.model.dx)
 
     # -- one step -------------------------------------------------------------------------------
     def step(self, dt_max: float, observe=None) -> float:

@@ -84,7 +84,7 @@ def test_corrected_divergence_exact_for_linear_velocity_near_axis_and_walls():
     l00, l01, l10, l11, gx, gz, _ = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h)
     rates.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, l00, l01, l10, l11, gx, gz, st.l_wall)
     k = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, l00, l01, l10, l11, gx, gz, model.h,
-                    0.0, 0.0, 0.0, False, False, 0.0)
+                    0.0, 0.0, 0.0, False, False, 0.0, 0.0, 0.5 * model.dx)
     np.testing.assert_allclose(k[4] / y[4], -(2 * a + b), rtol=1e-9)
     near_axis = y[0] < 2 * model.h
     near_wall = (y[0] > model.box[0] - 2 * model.h) | (y[1] > model.box[2] - 2 * model.h) | (y[1] < model.box[1] + 2 * model.h)
