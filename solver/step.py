@@ -204,11 +204,17 @@ class Stepper:
 
 @njit(cache=True)
 def _first_bad(y):
-    """Index of the first particle with a non-finite state or rho <= 0, or -1."""
+    """Index of the first particle with a non-finite velocity, density or energy, or rho <= 0;
+    failing that, of the first with a non-finite position; -1 if none. Velocity and density go
+    first because a bad particle spreads NaN into its neighbours' positions within the same step
+    (through their shifts), and a report of such a neighbour does not say where it began."""
     for i in range(y.shape[1]):
-        for k in range(6):
+        for k in range(2, 6):
             if not np.isfinite(y[k, i]):
                 return i
         if y[4, i] <= 0.0:
+            return i
+    for i in range(y.shape[1]):
+        if not (np.isfinite(y[0, i]) and np.isfinite(y[1, i])):
             return i
     return -1

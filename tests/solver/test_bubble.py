@@ -4,7 +4,7 @@ single-bubble cycle against Keller-Miksis.
 The fast tests check the built state and the history rows exactly (round-off). The cycle test is
 the issue's acceptance test (R_max and its time within 5 % of Keller-Miksis of the same initial
 state, first collapse within 10 %, stable through collapse and rebound, >= 95 % of gas particle
-areas inside the VAS band); it is a long run (``slow``) and, as measured in
+areas inside the VAS band); it is a long run (``slow``, 6-14 min on 2 cores) and, as measured in
 benchmarks/bubble_single.txt, does not pass yet (see the xfail reason).
 """
 
@@ -94,10 +94,12 @@ CYCLE = {"resolution.dx": 1.0e-3, "resolution.h_factor": 2.0, "environment.gravi
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured 2026-12-13 (CYCLE config, Riemann gas-water coupling, pressure-release sponge): "
-    "R tracks Keller-Miksis to -3..-4 % up to 1 ms but R_max is 13.4 mm at ~1.2-1.3 ms against "
-    "KM 14.4 mm at 1.41 ms (-7 % R, -10..-15 % time), and the run blows up at 1.94 ms in the "
-    "collapse (negative-pressure clumps in the water next to the axis above the bubble)"))
+    "measured 2026-12-15 (this CYCLE, dx 1 mm, walls 8 R_max): R stays within 2 % of Keller-Miksis "
+    "through the expansion (R_max 14.94 mm at ~1.5 ms against 15.21 mm at 1.49 ms), but the run blows "
+    "up in the collapse, at 2.82 ms (non-finite state in the gas; 2.33 ms before the hoop rate near the "
+    "axis was bounded). A diagnostic run of the same case without snapshots got through to 3.4 ms with "
+    "its collapse minimum R = 6.6 mm at ~3.1 ms (KM 4.0 mm at 3.03 ms): the collapse is marginally "
+    "stable, and the merges (214 against 86 splits) leave few, large gas particles"))
 def test_single_bubble_cycle_against_keller_miksis():
     """R_max and its time within 5 % of Keller-Miksis of the same initial state (the discrete gas
     volume, p_g0, gamma, p_inf, rho0 and the Tait sound speed of the built model), the first
