@@ -76,10 +76,14 @@ def run(label: str, sets: list[str]) -> None:
 
 
 NOTES = """
--riemann: the default numerics after the gas-water pairs were coupled through the acoustic Riemann
-  state (solver/rates.py, which also applies to the JWL products against water); every other row
-  was run before that change. At 5 particles per radius it moved the 1 m peak by -1 % and the
-  window impulse by +2 %.
+-riemann: measured 2026-12-13 after the gas-water pairs were coupled through the acoustic Riemann
+  state (solver/rates.py, which also applies to the JWL products against water), with the
+  difference form of grad p in the products; every other row was run before that change. At 5
+  particles per radius it moved the 1 m peak by -1 % and the window impulse by +2 %. On 2026-12-15
+  the products went back to the symmetric form (the difference form blew up a 1 m x 2 m tank at
+  0.83 ms) and the hoop rate was bounded next to the axis; this table was not rerun since (its
+  per-run results are not kept in the repository); benchmarks/bubble_vas_shock.txt has the
+  current numerics at 10 per radius: 1 m peak 154.2 MPa (VAS off), 151.1 MPa (VAS on).
 N: fluid particles at the end (the volume adaptive scheme splits and merges the products).
 wall s, Mp-st/s: these runs were made one thread each (NUMBA_NUM_THREADS=1) on the shared 2-core
   machine at a load of 2-9, so they rank the runs only; benchmarks/throughput.txt has the 2-core
