@@ -15,7 +15,11 @@ on the state after shifting and sponge, with V = m / (2 pi r rho) (P-9) and V0 =
     offsets stay symmetric;
   - |rho_d / rho_m - 1| <= VAS_DAUGHTER_DENSITY_LIMIT (0.2): a limiter on the reconstruction, active
     only where the pressure changes by more than ~25 % over a quarter particle spacing (a shock in
-    the gas); it bounds every daughter's area to V_m/4 / 1.2 <= V_d <= 1.2 V_m/4.
+    the gas); it bounds every daughter's area to V_m/4 / 1.2 <= V_d <= 1.2 V_m/4;
+  - a mother closer than EDGE_GAP dx (1/4) to the axis or to the symmetry plane waits for the
+    flow to carry her off it: her daughters would stand less than dx/4 apart, and pairs that
+    close put 1/r^2 (16 x the lattice's) into the delta-term and viscosity of the next step --
+    a coarse bubble's collapse blew up on gas particles within 0.035 mm of the axis (2026-12-15).
 * **Merge** when V < alpha_merge V0 with the nearest real gas neighbour of the same bubble
   (within the kernel support) that is not splitting and for which the merged area stays below
   alpha_split V0: mass-weighted position, velocity, density and energy, m = m1 + m2, p = EOS(rho, e)
@@ -51,6 +55,8 @@ from solver.ghosts import P, RHO, V, X, Z
 from solver.kernel import f
 from solver.model import Particles
 
+EDGE_GAP = 0.25  # dx: no split of a mother nearer the axis or the symmetry plane (module docstring)
+
 
 def adapt(stepper) -> tuple[int, int]:
     """Split and merge the gas particles of ``stepper.model`` (see the module docstring);
@@ -64,7 +70,8 @@ def adapt(stepper) -> tuple[int, int]:
     v0 = model.dx * model.dx
     gas = np.asarray([eos.is_gas(k) for k in model.mat_kind])[parts.mat]
     area = parts.area
-    split = gas & (area >= vas.alpha_split * v0)
+    edge = np.minimum(parts.r, np.inf if np.isnan(model.z_mirror) else parts.z - model.z_mirror)
+    split = gas & (area >= vas.alpha_split * v0) & (edge >= EDGE_GAP * model.dx)
     small = gas & (area < vas.alpha_merge * v0)
     if not (split.any() or small.any()):
         return 0, 0

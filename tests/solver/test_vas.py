@@ -157,3 +157,18 @@ def test_merge_threshold_must_bracket_the_daughters():
     with pytest.raises(CaseError) as err:
         cases.load("bubble-single", {"numerics.vas.alpha_merge": 2.0 / 3.0})
     assert any("alpha_merge" in msg for _, msg in err.value.errors)
+
+
+def test_no_split_within_a_quarter_spacing_of_the_axis():
+    """A large gas particle at r < dx/4 waits (solver/vas.py EDGE_GAP): its daughters would stand
+    less than dx/4 apart. The same particle at r = 0.3 dx splits."""
+    for r, splits in ((0.2, False), (0.3, True)):
+        model, stepper = small_model()
+        P = model.parts
+        gas = np.flatnonzero(gas_of(model))
+        i = gas[np.argmin(P.r[gas])]
+        P.m[i] *= 6.0
+        P.y[0, i] = r * model.dx
+        m_i = P.m[i]
+        vas.adapt(stepper)
+        assert (m_i not in model.parts.m) == splits
