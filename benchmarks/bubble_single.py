@@ -9,7 +9,7 @@ there, how far the run got (t reached, or the blow-up message), splits, merges a
 Every run uses the z = 0 plane as a symmetry plane with gravity off (buoyancy moves this 15 mm
 bubble ~0.1 mm over the 3 ms cycle), h/dx = 2.0 and VAS on; the walls stand L from the centre
 with a pressure-release sponge of 12 mm (0.8 R_max; the library case has L = 0.105 m = 7 R_max).
-Runs (dx, L): (1.0 mm, 0.06 m), (1.0 mm, 0.12 m), (0.6 mm, 0.12 m). The first two show the
+Runs (dx, L): (1.0 mm, 0.06 m), (1.0 mm, 0.12 m), (0.8 mm, 0.12 m). The first two show the
 domain effect: the inner edge of a pressure-release sponge is a surface held at p_inf, and the
 incompressible Rayleigh-Plesset equation of a water shell out to that radius R_d reaches R_max
 at 1.28 ms for R_d = 50 mm, 1.40 ms for 120 mm and 1.47 ms unbounded (same R_max): the water
@@ -37,7 +37,7 @@ HERE = Path(__file__).parent
 T_END = 3.4e-3  # past the Keller-Miksis first collapse (2.86 ms) and into the rebound
 WALL_BUDGET = 2400.0  # s of wall time per run; a run still going then is stopped (should_stop)
 
-RUNS = [(1.0e-3, 0.06), (1.0e-3, 0.12), (0.6e-3, 0.12)]
+RUNS = [(1.0e-3, 0.06), (1.0e-3, 0.12), (0.8e-3, 0.12)]
 
 
 def keller_miksis(model, times):
@@ -60,7 +60,8 @@ def run(dx: float, size: float):
     case = cases.load("bubble-single", {
         "resolution.dx": dx, "resolution.h_factor": 2.0, "environment.gravity": False, "time.t_end": T_END,
         "domain.r_max": size, "domain.z_min": 0.0, "domain.z_max": size, "domain.mirror_z": 0.0,
-        "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "gauges.0.r": 0.03, "output.gauge_dt": 5.0e-6})
+        "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "gauges.0.r": 0.03, "output.gauge_dt": 5.0e-6,
+        "output.snapshot_times": [k * 1.0e-4 for k in range(1, int(T_END / 1.0e-4) + 1)]})
     model = solver.build(case)
     times = np.arange(0.0, T_END + 2.5e-6, 5.0e-6)
     km_all, extrema, r0 = keller_miksis(model, times)
@@ -76,7 +77,9 @@ def run(dx: float, size: float):
     t, vol = sink.series("bubbles", "volume")
     radius = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
     km = np.interp(t, times, km_all)
-    return {"dx": dx, "size": size, "tk": times, "km_all": km_all, "t": t, "R": radius, "km": km, "extrema": extrema, "r0": r0, "status": status,
+    areas = np.concatenate([f["area"][f["bubble"] >= 0] for _, f in sink.snapshots] or [np.zeros(0)]) / dx**2
+    return {"areas": areas, "band": (case.numerics.vas.alpha_merge, case.numerics.vas.alpha_split),
+            "dx": dx, "size": size, "tk": times, "km_all": km_all, "t": t, "R": radius, "km": km, "extrema": extrema, "r0": r0, "status": status,
             "wall": wall, "steps": model.step, "n": model.parts.n, "n0": model.info["n_fluid"],
             "split": model.counters["n_split"], "merge": model.counters["n_merge"], "t_reached": model.t}
 
@@ -111,6 +114,13 @@ def report(res) -> list[str]:
                 lines.append(f"    t = {t[k] * 1e3:6.3f} ms: R_SPH = {R[k] * 1e3:7.3f} mm, R_KM = {km[k] * 1e3:7.3f} mm, "
                              f"error {100 * err[k]:+6.1f} %")
         lines.append(f"  max |error of R| over the run {100 * np.max(np.abs(err)):.1f} %")
+    a, (lo, hi) = res["areas"], res["band"]
+    if a.size:
+        edges = np.array([0.0, 0.25, lo, 0.5, 0.75, 1.0, 1.25, 1.5, hi, 2.5, 4.0, np.inf])
+        counts, _ = np.histogram(a, edges)
+        lines.append(f"  gas particle areas V/dx^2 over {len(a)} particle-snapshots (every 0.1 ms): "
+                     f"{100 * np.mean((a >= lo) & (a < hi)):.1f} % inside the VAS band [{lo}, {hi})")
+        lines.append("    " + "  ".join(f"[{edges[k]:g},{edges[k + 1]:g}): {counts[k]}" for k in range(len(counts))))
     return lines
 
 
