@@ -94,12 +94,12 @@ CYCLE = {"resolution.dx": 1.0e-3, "resolution.h_factor": 2.0, "environment.gravi
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured 2026-12-15 (this CYCLE, dx 1 mm, walls 8 R_max): R stays within 2 % of Keller-Miksis "
-    "through the expansion (R_max 14.94 mm at ~1.5 ms against 15.21 mm at 1.49 ms), but the run blows "
-    "up in the collapse, at 2.82 ms (non-finite state in the gas; 2.33 ms before the hoop rate near the "
-    "axis was bounded). A diagnostic run of the same case without snapshots got through to 3.4 ms with "
-    "its collapse minimum R = 6.6 mm at ~3.1 ms (KM 4.0 mm at 3.03 ms): the collapse is marginally "
-    "stable, and the merges (214 against 86 splits) leave few, large gas particles"))
+    "measured 2026-12-15 (this CYCLE, dx 1 mm, walls 8 R_max; benchmarks/bubble_single.txt, second run): "
+    "the run is stable to 3.4 ms, R_max is -2.3 % and all gas areas stay in the band, but R_max comes at "
+    "1.66 ms against Keller-Miksis' 1.49 ms (+11 %; R is within 2 % of KM up to 2 ms, the SPH top is "
+    "flatter) and the collapse is slow: R = 11.7 mm at 2.8 ms against 8.0 mm, no minimum by 3.4 ms "
+    "(KM: 4.0 mm at 3.03 ms). Runs of this case are sensitive to the step sequence: without snapshots "
+    "and before the split guard at the axis one reached its minimum at ~3.1 ms, another blew up at 2.8 ms"))
 def test_single_bubble_cycle_against_keller_miksis():
     """R_max and its time within 5 % of Keller-Miksis of the same initial state (the discrete gas
     volume, p_g0, gamma, p_inf, rho0 and the Tait sound speed of the built model), the first
@@ -127,11 +127,12 @@ def test_single_bubble_cycle_against_keller_miksis():
     t_max, r_max = next((e[0], e[3]) for e in extrema if e[2] == "max")
     t_min = next(e[0] for e in extrema if e[2] == "min")
     k = int(np.argmax(R))
-    assert abs(R[k] / r_max - 1.0) < 0.05 and abs(t[k] / t_max - 1.0) < 0.05
     after = t > t[k]
     t_col = t[after][int(np.argmin(R[after]))]
-    assert abs(t_col / t_min - 1.0) < 0.10
     areas = np.concatenate([s["area"][s["bubble"] >= 0] for _, s in sink.snapshots]) / dx**2
     vas = case.numerics.vas
-    inside = (areas >= vas.alpha_merge) & (areas < vas.alpha_split)
-    assert inside.mean() >= 0.95
+    inside = float(np.mean((areas >= vas.alpha_merge) & (areas < vas.alpha_split)))
+    measured = {"R_max": R[k] / r_max - 1.0, "t_Rmax": t[k] / t_max - 1.0, "t_collapse": t_col / t_min - 1.0,
+                "inside_band": inside}
+    assert (abs(measured["R_max"]) < 0.05 and abs(measured["t_Rmax"]) < 0.05
+            and abs(measured["t_collapse"]) < 0.10 and inside >= 0.95), measured
