@@ -4,7 +4,8 @@ stream its results to a sink (solver/sink.py); ``restore`` and ``estimate``.
 Sampling: gauges and bubble histories are measured at the start of every step (on the stage the
 first right-hand-side evaluation builds anyway) and written at the sample times k * gauge_dt by
 linear interpolation between the two steps that bracket them; diagnostics are written at the first
-step start after every diagnostics_dt; snapshots at their requested times exactly (the step is
+step start at or after each k * diagnostics_dt (a fixed grid, so that round-off in dt does not
+accumulate in their times); snapshots at their requested times exactly (the step is
 shortened to land on them, and on t_end).
 
 Chunks: steps are taken until about ``CHUNK_SECONDS`` of wall time have passed; then the rows are
@@ -121,7 +122,7 @@ class _Recorder:
         if t >= cur["next_diag"] * (1 - 1e-12):
             row = probes.diagnostics_row(m, dt)
             self.rows["diagnostics"].append((t, row))
-            cur["next_diag"] = t + self.diag_dt
+            cur["next_diag"] = (math.floor(t / self.diag_dt * (1 + 1e-12)) + 1) * self.diag_dt  # on the k diagnostics_dt grid
 
     def _emit(self, times, block):
         ng = self.n_gauge

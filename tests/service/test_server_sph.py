@@ -82,9 +82,12 @@ def test_cancel_and_kill(token_server):
     # Diagnostics are rows at step ends, whose times carry the same round-off.
     diag, ref_diag = run.diagnostics.load(), store.open_run(server.data / "runs" / reference).diagnostics.load()
     assert diag.sizes["time"] == ref_diag.sizes["time"] and np.all(np.diff(diag["time"].values) > 0)
-    # (their times follow the same round-off divergence of dt: measured 1e-8 relative in a CI run;
-    # a lost or repeated step would move them by a whole step, ~1 % of t here)
-    np.testing.assert_allclose(diag["time"].values, ref_diag["time"].values, rtol=1e-4)
+    # A diagnostics row is taken at the first step start at or after each k diagnostics_dt, so two
+    # runs whose step sizes drift apart by round-off (measured 1e-8 relative early, 8e-4 near 1 ms in
+    # a 2026-12-15 CI run, when the echoes set dt) give row times less than one step apart: bound
+    # by the largest step of the two runs. The row counts above catch a lost or repeated step.
+    step = max(float(diag["dt"].max()), float(ref_diag["dt"].max()))
+    assert np.max(np.abs(diag["time"].values - ref_diag["time"].values)) < step
 
 
 def test_shutdown_requeues_and_a_new_server_resumes(tmp_path, sph_compiled):
