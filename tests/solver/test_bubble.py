@@ -85,7 +85,7 @@ def test_run_writes_bubble_rows_and_vas_counters():
 # (gravity off: buoyancy moves a 15 mm bubble ~0.1 mm in one 3 ms cycle), R0 = 3 dx, walls 8 R_max
 # from the centre with a pressure-release sponge of 0.8 R_max. The walls' distance is set by the
 # inertia of the water inside the sponge (benchmarks/bubble_single.txt): at 4 R_max the bubble
-# peaked 19 % early and 10 % small, at 8 R_max within 2 % of Keller-Miksis in size and time.
+# peaked 24 % early and 12 % small, at 8 R_max 2.3 % small (its time: see the xfail reason).
 CYCLE = {"resolution.dx": 1.0e-3, "resolution.h_factor": 2.0, "environment.gravity": False,
          "domain.r_max": 0.12, "domain.z_min": 0.0, "domain.z_max": 0.12, "domain.mirror_z": 0.0,
          "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "time.t_end": 3.4e-3,
