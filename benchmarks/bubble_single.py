@@ -31,7 +31,8 @@ import numpy as np
 import cases
 import solver
 from solver.sink import MemorySink
-from solver.tiers.bubble_ode import Scene, solve
+from solver.tiers import scene_of_model
+from solver.tiers.bubble_ode import solve
 
 HERE = Path(__file__).parent
 T_END = 3.4e-3  # past the Keller-Miksis first collapse (2.86 ms) and into the rebound
@@ -43,17 +44,9 @@ RUNS = [(1.0e-3, 0.06), (1.0e-3, 0.12), (0.8e-3, 0.12)]
 def keller_miksis(model, times):
     """R(t) and extrema of the Keller-Miksis bubble with the built model's discrete initial state
     (call before running it)."""
-    case = model.case
-    b = case.bubbles[0]
-    gas = model.parts.bubble >= 0
-    volume = 2.0 * float(np.sum(model.parts.m[gas] / model.parts.rho[gas]))  # both halves
-    r0 = (3.0 * volume / (4.0 * np.pi)) ** (1.0 / 3.0)
-    env = case.environment
-    p_inf = env.p_atm + case.water.rho0 * env.g * (env.depth - b.z)
-    scene = Scene(radius=r0, pressure=b.pressure, gamma=b.gamma, z=b.z, p_inf=p_inf, rho=case.water.rho0,
-                  c=model.info["tait_c0"], equation="keller-miksis")
+    scene = scene_of_model(model, "keller-miksis")
     block, extrema = solve(scene, times)
-    return block.R[:, 0], extrema, r0
+    return block.R[:, 0], extrema, float(scene.radius[0])
 
 
 def run(dx: float, size: float):

@@ -31,6 +31,7 @@ from numba import njit
 
 MIE_GRUNEISEN, JWL, TAIT, POLYTROPIC = 0, 1, 2, 3
 GAS_KINDS = (JWL, POLYTROPIC)
+LIQUID, BUBBLE_GAS, PRODUCTS = 0, 1, 2  # phase flags (solver/rates.py: phases differ in their grad p)
 NPAR = 8
 
 WATER_MG = np.array([1000.0, 1480.0, 2.56, -1.986, 0.2268, 0.4934, 0.0, 0.0])
@@ -42,8 +43,16 @@ POLY_GAMMA = 1.25
 
 @njit(cache=True)
 def is_gas(kind: int) -> bool:
-    """Phase of a material: detonation products and bubble gas are gas (phase 1), water is 0."""
+    """Detonation products and bubble gas are gas (split and merged by VAS), water is not."""
     return kind == JWL or kind == POLYTROPIC
+
+
+@njit(cache=True)
+def phase_of(kind: int) -> int:
+    """Phase flag of a material: LIQUID, BUBBLE_GAS (polytropic) or PRODUCTS (JWL)."""
+    if kind == POLYTROPIC:
+        return BUBBLE_GAS
+    return PRODUCTS if kind == JWL else LIQUID
 
 
 @njit(cache=True)

@@ -20,15 +20,14 @@ from solver.kernel import f, w
 @njit(cache=True, parallel=True)
 def refresh_eos(rho, e, mat, mat_kind, mat_par, p, c, phase, sound):
     """p_i = p(rho_i, e_i) and, when ``sound``, c_i = c(rho_i, e_i) of each particle's material
-    (method.md §7), and the phase flag of solver/rates.py: 0 liquid, 1 polytropic bubble gas,
-    2 JWL detonation products."""
+    (method.md §7), and the phase flag eos.phase_of(kind) of each particle."""
     for i in prange(rho.shape[0]):
         k = mat_kind[mat[i]]
         par = mat_par[mat[i]]
         p[i] = eos.pressure(k, par, rho[i], e[i])
         if sound:
             c[i] = eos.sound_speed(k, par, rho[i], e[i])
-        phase[i] = 1 if k == eos.POLYTROPIC else (2 if k == eos.JWL else 0)
+        phase[i] = eos.phase_of(k)
 
 
 @njit(cache=True)

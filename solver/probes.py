@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from solver.eos import LIQUID
 from solver.ghosts import P, V, WALL, X, Z
 from solver.kernel import w
 from solver.neighbours import build_cells, cell_of
@@ -27,7 +28,7 @@ def gauge_pressure(gr, gz, ext, ph, kind, h, x0, z0, size, nx, nz):
                 c = cz * nx + cx
                 for s in range(start[c], start[c + 1]):
                     j = order[s]
-                    if kind[j] == WALL or ph[j] != 0:
+                    if kind[j] == WALL or ph[j] != LIQUID:
                         continue
                     wv = w(np.sqrt((gr[g] - x[j]) ** 2 + (gz[g] - y[j]) ** 2), h) * va[j]
                     num += pe[j] * wv

@@ -52,7 +52,7 @@ Two neighbour passes per evaluation, both gathers over the real particles:
    let particles pair up -- the 1 m x 2 m tank of tests/service/conftest.py blew up at 0.83 ms
    with it (gas particles at 12 km/s, one at 180 GPa from 0.45 ms) and at 0.31 ms without the
    Riemann coupling, and ran its 1 ms in 315 steps with the symmetric form (2026-12-15). The
-   phase flag (solver/motion.py refresh_eos) tells them apart: 0 liquid, 1 bubble gas, 2 products;
+   phase flag (solver.eos.phase_of) tells them apart: LIQUID, BUBBLE_GAS, PRODUCTS;
    the bubble gas kept the difference form because the symmetric one, with p_b or with the
    absolute pressure, lost the coarse bubble (R -30 % at 0.5 ms, resp. R_max -12 % instead of -7 %
    against Keller-Miksis, tests/solver/test_bubble.py's CYCLE run).
@@ -87,6 +87,7 @@ Two neighbour passes per evaluation, both gathers over the real particles:
 import numpy as np
 from numba import njit, prange
 
+from solver.eos import BUBBLE_GAS
 from solver.ghosts import MIRROR, RHO, VX, VZ, WALL, C, P, V, X, Z
 from solver.kernel import f
 
@@ -232,7 +233,7 @@ def rates(n, ext, ph, kind, ptr, nbr, l00, l01, l10, l11, gx, gz, h, delta, alph
             az += visc * wz
             heat += 0.5 * visc * (du * wx + dw * wz)
         div = l00[i] * g00 + l01[i] * g01 + l10[i] * g10 + l11[i] * g11
-        if ph[i] == 1:
+        if ph[i] == BUBBLE_GAS:
             gpx = l00[i] * tx + l01[i] * tz
             gpz = l10[i] * tx + l11[i] * tz
         else:

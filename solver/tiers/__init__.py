@@ -29,6 +29,7 @@ that fails or is stopped writes every row it computed before finishing "failed" 
 
 from __future__ import annotations
 
+import dataclasses
 import time as clock
 
 import numpy as np
@@ -39,7 +40,7 @@ from solver.tiers import bubble_ode, empirical
 from solver.tiers.shock_factor import charge_distances, shock_factors
 
 __all__ = ["DEFAULT_EQUATION", "ambient_pressure", "bubble_names", "charge_distances", "run_tier",
-           "sample_times", "scene_of", "shock_factors"]
+           "sample_times", "scene_of", "scene_of_model", "shock_factors"]
 
 # Keller-Miksis by default: it has the compressible liquid's radiation loss that Rayleigh-Plesset
 # lacks (on bubble-single RP rebounds to R0 with a collapse pressure of p_g0 = 4.92 MPa, KM gives
@@ -85,6 +86,18 @@ def scene_of(case, equation: str = DEFAULT_EQUATION) -> bubble_ode.Scene:
         c=case.water.c0,
         equation=equation,
     )
+
+
+def scene_of_model(model, equation: str = DEFAULT_EQUATION) -> bubble_ode.Scene:
+    """The ODE scene of a built SPH model's initial state, its reference solution: ``scene_of``
+    with each bubble's radius from the discrete gas volume sum m/rho (the whole body across a
+    symmetry plane) and the model's water sound speed (the artificial Tait c0 where it has one)."""
+    case, parts = model.case, model.parts
+    sym = model.info["symmetry_factor"]
+    volume = np.array([sym * np.sum(parts.m[parts.bubble == k] / parts.rho[parts.bubble == k])
+                       for k in range(len(case.bubbles))])
+    return dataclasses.replace(scene_of(case, equation), radius=(3.0 * volume / (4.0 * np.pi)) ** (1.0 / 3.0),
+                               c=model.info.get("tait_c0", case.water.c0))
 
 
 def _layout(case, attrs: dict, gauge_note: str, bubbles: list[str]) -> dict:

@@ -16,7 +16,8 @@ import pytest
 import cases
 from solver import MemorySink, build, probes, run
 from solver.step import Stepper
-from solver.tiers.bubble_ode import Scene, solve
+from solver.tiers import scene_of_model
+from solver.tiers.bubble_ode import solve
 
 DX = 1.5e-3
 
@@ -109,8 +110,7 @@ def test_single_bubble_cycle_against_keller_miksis():
     case = cases.load("bubble-single", CYCLE)
     dx = case.resolution.dx
     model = build(case)
-    gas0 = model.parts.bubble >= 0
-    volume0 = 2.0 * float(np.sum(model.parts.m[gas0] / model.parts.rho[gas0]))  # both halves
+    scene = scene_of_model(model)  # Keller-Miksis of the initial state, before the run moves it
     mass0 = model.parts.m.sum()
     sink = MemorySink()
     out = run(model, sink)
@@ -119,10 +119,6 @@ def test_single_bubble_cycle_against_keller_miksis():
     t, vol = sink.series("bubbles", "volume")
     assert np.all(np.isfinite(vol)) and t[-1] >= case.time.t_end - 1e-9
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
-    env = case.environment
-    scene = Scene(radius=(3.0 * volume0 / (4.0 * np.pi)) ** (1.0 / 3.0), pressure=case.bubbles[0].pressure,
-                  gamma=case.bubbles[0].gamma, z=0.0, p_inf=env.p_atm + case.water.rho0 * env.g * env.depth,
-                  rho=case.water.rho0, c=model.info["tait_c0"], equation="keller-miksis")
     _, extrema = solve(scene, np.array([0.0, 3.5e-3]))
     t_max, r_max = next((e[0], e[3]) for e in extrema if e[2] == "max")
     t_min = next(e[0] for e in extrema if e[2] == "min")
