@@ -9,13 +9,18 @@ there, how far the run got (t reached, or the blow-up message), splits, merges a
 Every run uses the z = 0 plane as a symmetry plane with gravity off (buoyancy moves this 15 mm
 bubble ~0.1 mm over the 3 ms cycle), h/dx = 2.0 and VAS on; the walls stand L from the centre
 with a pressure-release sponge of 12 mm (0.8 R_max; the library case has L = 0.105 m = 7 R_max).
-Runs (dx, L): (1.0 mm, 0.06 m), (1.0 mm, 0.12 m), (0.8 mm, 0.12 m). The first two show the
-domain effect: the inner edge of a pressure-release sponge is a surface held at p_inf, and the
-incompressible Rayleigh-Plesset equation of a water shell out to that radius R_d reaches R_max
-at 1.28 ms for R_d = 50 mm, 1.40 ms for 120 mm and 1.47 ms unbounded (same R_max): the water
-inside R_d is the whole inertia. The (1.0 mm, 0.12 m) run is tests/solver/test_bubble.py's
+Runs (dx, L, far field): (1.0 mm, 0.06 m, off), (1.0 mm, 0.06 m, on), (1.0 mm, 0.12 m, on),
+(0.8 mm, 0.12 m, on). The domain matters: the inner edge of a plain pressure-release sponge is a
+surface held at p_inf, and the incompressible Rayleigh-Plesset equation of a water shell out to
+that radius R_d reaches R_max at 1.28 ms for R_d = 50 mm, 1.40 ms for 120 mm and 1.47 ms
+unbounded (same R_max): the water inside R_d is the whole inertia. With
+``domain.sponge_far_field`` the sponge relaxes towards the monopole far field
+p_inf + rho V''(t - r/c) / (4 pi r) instead (solver/step.py, far_field_amplitude), which puts the
+missing outer water's inertia back. The (1.0 mm, 0.12 m, on) run is tests/solver/test_bubble.py's
 acceptance configuration.
-Usage: .venv/bin/python benchmarks/bubble_single.py
+Usage: .venv/bin/python benchmarks/bubble_single.py [--only 0,2] [--set key=json ...]
+(--only: a subset of RUNS, by index; --set: extra case overrides for every run, for probes --
+with either option the outputs are printed, not written.)
 Writes benchmarks/bubble_single.txt (the printed table) and benchmarks/bubble_single.png.
 The numbers in the .txt were measured on the project's 2-core machine while other jobs ran, so
 wall times are upper bounds; each run gets WALL_BUDGET seconds and is stopped there.
@@ -38,7 +43,7 @@ HERE = Path(__file__).parent
 T_END = 3.4e-3  # past the Keller-Miksis first collapse (2.86 ms) and into the rebound
 WALL_BUDGET = 2400.0  # s of wall time per run; a run still going then is stopped (should_stop)
 
-RUNS = [(1.0e-3, 0.06), (1.0e-3, 0.12), (0.8e-3, 0.12)]
+RUNS = [(1.0e-3, 0.06, False), (1.0e-3, 0.06, True), (1.0e-3, 0.12, True), (0.8e-3, 0.12, True)]
 
 
 def keller_miksis(model, times):
@@ -49,12 +54,13 @@ def keller_miksis(model, times):
     return block.R[:, 0], extrema, float(scene.radius[0])
 
 
-def run(dx: float, size: float):
+def run(dx: float, size: float, far: bool, extra: dict):
     case = cases.load("bubble-single", {
         "resolution.dx": dx, "resolution.h_factor": 2.0, "environment.gravity": False, "time.t_end": T_END,
         "domain.r_max": size, "domain.z_min": 0.0, "domain.z_max": size, "domain.mirror_z": 0.0,
         "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "gauges.0.r": 0.03, "output.gauge_dt": 5.0e-6,
-        "output.snapshot_times": [k * 1.0e-4 for k in range(1, int(T_END / 1.0e-4) + 1)]})
+        "domain.sponge_far_field": far,
+        "output.snapshot_times": [k * 1.0e-4 for k in range(1, int(T_END / 1.0e-4) + 1)], **extra})
     model = solver.build(case)
     times = np.arange(0.0, T_END + 2.5e-6, 5.0e-6)
     km_all, extrema, r0 = keller_miksis(model, times)
@@ -72,7 +78,7 @@ def run(dx: float, size: float):
     km = np.interp(t, times, km_all)
     areas = np.concatenate([f["area"][f["bubble"] >= 0] for _, f in sink.snapshots] or [np.zeros(0)]) / dx**2
     return {"areas": areas, "band": (case.numerics.vas.alpha_merge, case.numerics.vas.alpha_split),
-            "dx": dx, "size": size, "tk": times, "km_all": km_all, "t": t, "R": radius, "km": km, "extrema": extrema, "r0": r0, "status": status,
+            "dx": dx, "size": size, "far": far, "tk": times, "km_all": km_all, "t": t, "R": radius, "km": km, "extrema": extrema, "r0": r0, "status": status,
             "wall": wall, "steps": model.step, "n": model.parts.n, "n0": model.info["n_fluid"],
             "split": model.counters["n_split"], "merge": model.counters["n_merge"], "t_reached": model.t}
 
@@ -82,7 +88,7 @@ def report(res) -> list[str]:
     km_max = next((e for e in res["extrema"] if e[2] == "max"), None)
     km_min = next((e for e in res["extrema"] if e[2] == "min"), None)
     lines = [f"dx = {res['dx'] * 1e3:.2f} mm (R0 = {res['r0'] / res['dx']:.1f} dx), walls at L = {res['size']:.3f} m: "
-             f"{res['n0']} particles at start, "
+             f"far-field sponge {'on' if res['far'] else 'off'}; {res['n0']} particles at start, "
              f"{res['n']} at the end; R0 (discrete) = {res['r0'] * 1e3:.3f} mm"]
     lines.append(f"  reached t = {res['t_reached'] * 1e3:.4f} ms in {res['steps']} steps, wall {res['wall']:.0f} s; "
                  f"splits {res['split']}, merges {res['merge']}")
@@ -118,20 +124,32 @@ def report(res) -> list[str]:
 
 
 def main():
+    import argparse
+    import json
+
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--only", default=None, help="comma-separated indices into RUNS")
+    ap.add_argument("--set", action="append", default=[], help="key=json case override for every run")
+    args = ap.parse_args()
+    extra = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.set)}
+    picked = [RUNS[int(k)] for k in args.only.split(",")] if args.only else RUNS
+    probe = bool(args.only or extra)
     out = []
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for dx, size in RUNS:
-        res = run(dx, size)
+    for dx, size, far in picked:
+        res = run(dx, size, far, extra)
         out += report(res)
         print("\n".join(report(res)), flush=True)
         line, = ax.plot(res["t"] * 1e3, res["R"] * 1e3,
-                        label=f"SPH dx={dx * 1e3:.1f} mm, L={size:.3f} m")
+                        label=f"SPH dx={dx * 1e3:.1f} mm, L={size:.3f} m, far field {'on' if far else 'off'}")
         ax.plot(res["tk"] * 1e3, res["km_all"] * 1e3, "--", color=line.get_color(), lw=0.8)
+    if probe:
+        return
     ax.plot([], [], "k--", lw=0.8, label="Keller-Miksis, same initial state (dashed)")
     ax.set_xlabel("t (ms)")
     ax.set_ylabel("equivalent radius (mm)")

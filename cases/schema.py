@@ -45,6 +45,13 @@ class Domain(_Strict):
         "also holds the water at rest); false: density and energy only (a pressure-release absorber "
         "that lets a bubble's net outflow into the layer, method.md §6)",
     )
+    sponge_far_field: bool = Field(
+        False,
+        description="pressure-release sponges only (sponge_velocity = false): relax towards the monopole far "
+        "field p_inf(z) + A(t)/|x - x_c| of the bubbles instead of p_inf(z), A measured just inside the "
+        "sponge and low-passed, so that a small domain acts like unbounded water for the bubble's slow "
+        "motion (solver/motion.py, far_field_amplitude)",
+    )
     mirror_z: float | None = Field(
         None, ge=-1.0e3, le=1.0e3,
         description="explicit domains: z of a symmetry plane that replaces the bottom boundary (must equal z_min)",
@@ -58,6 +65,8 @@ class Domain(_Strict):
             raise ValueError("domain.mirror_z must equal domain.z_min, and 'bottom' must not be in domain.walls")
         if len(set(self.walls)) != len(self.walls):
             raise ValueError("each wall may appear once in domain.walls")
+        if self.sponge_far_field and self.sponge_velocity:
+            raise ValueError("domain.sponge_far_field needs a pressure-release sponge (domain.sponge_velocity = false)")
         return self
 
 

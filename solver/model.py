@@ -95,6 +95,8 @@ class Model:
     bubble_names: list[str]
     t: float = 0.0
     step: int = 0
+    # recent total gas volumes of the far-field sponge target (solver.step.Stepper._far_field)
+    far_field: dict = field(default_factory=lambda: {"t": np.zeros(0), "v": np.zeros(0)})
     counters: dict = field(
         default_factory=lambda: {"n_split": 0, "n_merge": 0, "n_axis_reflections": 0, "n_l_fallback": 0}
     )

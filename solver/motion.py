@@ -91,14 +91,28 @@ def max_displacement(y, r0, z0):
 
 
 @njit(cache=True, parallel=True)
-def shift(n, ext, ph, kind, ptr, nbr, h, dx0, coef, cap, z_m):
+def shift(n, ext, kind, ptr, nbr, h, dx0, coef, cap, z_m):
     """Particle shifting of delta+-SPH (method.md §4):
     dr_i = -C Ma (2h)^2 sum_j [1 + R (W_ij / W(dx))^n] grad_i W_ij V_j, R = 0.2, n = 4,
-    over same-phase neighbours (walls included, so particles keep off them). ``coef`` = C Ma (2h)^2.
-    For a particle with other-phase neighbours the component along the interface normal
-    (the gradient of the other phase's colour function) is removed. Each shift is capped at
-    ``cap`` (a fraction of dx0) and never moves a particle across the axis or the plane z_m.
-    Returns (dr, dz) for the real particles."""
+    over all neighbours, both phases and walls (so particles keep off walls), with ``coef`` =
+    C Ma (2h)^2. Each shift is capped at ``cap`` (a fraction of dx0) and never moves a particle
+    across the axis or the plane z_m. Returns (dr, dz) for the real particles.
+
+    method.md §4 sums over same-phase neighbours only and removes the component normal to the
+    interface for a particle with other-phase neighbours. This project sums over both phases and
+    keeps the whole shift (measured 2026-12-15, tests/solver/test_bubble.py's CYCLE at dx = 1 mm):
+    with the same-phase rule the water within 2h of a bubble cannot be shifted along the interface
+    normal, so the radial stretching of the water around a collapsing bubble opens gaps that the
+    light gas fills. A bubble collapsing from rest (R 15 mm, p_g 15 kPa) followed Keller-Miksis
+    within 2 % to R = 10 mm and then broke up (gas and water particles mixed over a 3 mm band,
+    water at -3.6 MPa, 115 m/s) whatever the viscosity (alpha 0.02 or 0.05), merge threshold,
+    background pressure or h/dx (1.5, 2); with both phases in the sum it stayed coherent to
+    R = 8 mm and through its minimum. Over the whole cycle the spurious water speeds at the maximum
+    fell from 30-110 m/s to 1-2 m/s and the run went through collapse and rebound. Where the two
+    phases tile the plane with consistent volumes (a sharp interface) the both-phase sum has no
+    component across it, so it does not push either phase into the other; the one-sided variant
+    (remove only the normal component towards the other phase) grew the bubble less (R -5.2 %
+    against -2.4 % at 0.3 ms)."""
     x, y, va = ext[X], ext[Z], ext[V]
     wdx = w(dx0, h)
     sr = np.zeros(n)
@@ -106,30 +120,18 @@ def shift(n, ext, ph, kind, ptr, nbr, h, dx0, coef, cap, z_m):
     plane = not np.isnan(z_m)
     for i in prange(n):
         ax = az = 0.0
-        nx = nz = 0.0
         for s in range(ptr[i], ptr[i + 1]):
             j = nbr[s]
             dx = x[i] - x[j]
             dz = y[i] - y[j]
             rij = math.sqrt(dx * dx + dz * dz)
             fv = f(rij, h) * va[j]
-            if kind[j] == WALL or ph[j] == ph[i]:
-                q = w(rij, h) / wdx
-                fac = 1.0 + 0.2 * q * q * q * q
-                ax += fac * fv * dx
-                az += fac * fv * dz
-            else:
-                nx += fv * dx
-                nz += fv * dz
+            q = w(rij, h) / wdx
+            fac = 1.0 + 0.2 * q * q * q * q
+            ax += fac * fv * dx
+            az += fac * fv * dz
         ddx = -coef * ax
         ddz = -coef * az
-        nn = math.sqrt(nx * nx + nz * nz)
-        if nn > 0.0:
-            nx /= nn
-            nz /= nn
-            dot = ddx * nx + ddz * nz
-            ddx -= dot * nx
-            ddz -= dot * nz
         mag = math.sqrt(ddx * ddx + ddz * ddz)
         if mag > cap:
             ddx *= cap / mag
@@ -144,30 +146,42 @@ def shift(n, ext, ph, kind, ptr, nbr, h, dx0, coef, cap, z_m):
 
 
 @njit(cache=True)
+def _sponge_depth(r, z, r_max, z_min, z_max, width, walls):
+    """Signed distance past the sponge's inner edge, in metres (largest over the sponged walls;
+    negative inside the interior). ``walls`` flags (outer, bottom, top)."""
+    d = -np.inf
+    if walls[0]:
+        d = max(d, r - (r_max - width))
+    if walls[1]:
+        d = max(d, (z_min + width) - z)
+    if walls[2]:
+        d = max(d, z - (z_max - width))
+    return d
+
+
+@njit(cache=True)
 def sponge(y, mat, mat_kind, mat_par, dt, r_max, z_min, z_max, width, walls, sigma_max, p_ref, rho_ref, gravity,
-           velocity):
+           velocity, amp, z_c):
     """Sponge layers next to the walls (method.md §6): inside a layer of width L_s, relax
     u -> 0 and (rho, e) -> the ambient state with rate sigma = sigma_max s^2, s in [0, 1] the
     depth into the layer (0 at its inner edge, 1 at the wall), applied as the exact exponential
     factor exp(-sigma dt) so it is unconditionally stable. ``walls`` flags (outer, bottom, top).
-    The ambient state is the hydrostatic pressure p_ref - rho_ref g z with e = 0. ``velocity``
-    False leaves u alone (the pressure-release layer of ``cases.schema.Domain.sponge_velocity``)."""
+    The ambient state is the hydrostatic pressure p_ref - rho_ref g z plus the far field
+    amp / |x - x_c| (x_c = (0, z_c); amp = 0 without cases.schema.Domain.sponge_far_field), with
+    e = 0. ``velocity`` False leaves u alone (the pressure-release layer of
+    ``cases.schema.Domain.sponge_velocity``)."""
     for i in prange(y.shape[1]):
         k = mat_kind[mat[i]]
         if eos.is_gas(k):
             continue
-        s = 0.0
-        if walls[0]:
-            s = max(s, (y[0, i] - (r_max - width)) / width)
-        if walls[1]:
-            s = max(s, ((z_min + width) - y[1, i]) / width)
-        if walls[2]:
-            s = max(s, (y[1, i] - (z_max - width)) / width)
+        s = _sponge_depth(y[0, i], y[1, i], r_max, z_min, z_max, width, walls) / width
         if s <= 0.0:
             continue
         s = min(s, 1.0)
         fac = math.exp(-sigma_max * s * s * dt)
         p_amb = p_ref - rho_ref * gravity * y[1, i]
+        if amp != 0.0:
+            p_amb += amp / math.sqrt(y[0, i] ** 2 + (y[1, i] - z_c) ** 2)
         rho_amb = eos.density(k, mat_par[mat[i]], p_amb, 0.0)
         if velocity:
             y[2, i] *= fac

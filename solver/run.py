@@ -55,6 +55,7 @@ def checkpoint_state(model: Model) -> dict[str, Any]:
         "step": model.step,
         "counters": dict(model.counters),
         "dt_first": model.info.get("dt_first", math.nan),
+        "far_field": {k: np.array(v) for k, v in model.far_field.items()},
         "particles": {k: np.array(v) for k, v in model.parts.arrays().items()},
         "cursor": {k: (np.array(v) if isinstance(v, np.ndarray) else v) for k, v in model.cursor.items()},
         "solver_version": VERSION,
@@ -69,6 +70,7 @@ def restore(case, state: dict[str, Any]) -> Model:
     model.step = int(state["step"])
     model.counters = {k: int(v) for k, v in state["counters"].items()}
     model.info["dt_first"] = float(state["dt_first"])
+    model.far_field = {k: np.asarray(v, float) for k, v in state["far_field"].items()}
     model.cursor = dict(state["cursor"])
     model.resumed = True
     return model

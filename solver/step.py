@@ -23,10 +23,26 @@ from solver import ghosts, kernel, motion, neighbours, rates, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, method.md §4)
+# Window of the far-field sponge's fit of the bubble volume (Stepper._far_field), s: longer than
+# the acoustic pulses a bubble sends out (tens of microseconds), short against its cycle (ms).
+FAR_FIELD_WINDOW = 2.0e-4
 DT_COLLAPSE = 1.0e-4  # a step below this fraction of the first step counts as a blow-up
 # Neighbour lists and mirror sets are built once per step with radius 2h + SKIN h and reused by
 # every stage while no particle has moved more than SKIN h / 2 since (checked, else rebuilt).
 SKIN = 0.25
+
+
+def far_field_amplitude(t: np.ndarray, v: np.ndarray, t_ret: float, window: float, rho0: float) -> float:
+    """A = rho0 V''(t_ret) / (4 pi): the amplitude of the monopole far field p - p_inf = A / r of a
+    volume source V(t) (linear acoustics, retarded time t_ret = t - r/c; in the incompressible limit
+    Rayleigh-Plesset's rho (R^2 R'' + 2 R R'^2) / r), with V'' the curvature of the least-squares
+    parabola through the samples (t, v) within window/2 of t_ret. 0 while the window is not yet
+    covered (t_ret - window/2 < 0, or fewer than 3 samples)."""
+    sel = np.abs(t - t_ret) <= 0.5 * window
+    if t_ret - 0.5 * window < 0.0 or sel.sum() < 3:
+        return 0.0
+    curv = np.polyfit(t[sel] - t_ret, v[sel], 2)[0]
+    return rho0 * 2.0 * curv / (4.0 * math.pi)
 
 
 class SolverError(RuntimeError):
@@ -68,6 +84,9 @@ class Stepper:
         self.cfl = case.time.cfl
         self.integrator = case.time.integrator
         self.phase = np.zeros(model.parts.n, np.int64)
+        self.far_field_amp = 0.0  # the last far-field amplitude A, Pa m (diagnostics)
+        self.sponge_walls = np.array([w in model.sponge["walls"] for w in ("outer", "bottom", "top")])
+        self.c_water = float(model.info.get("tait_c0", case.water.c0))
         self.dt_first = model.info.get("dt_first", math.nan)
         self.last_stage: Stage | None = None
         self.n_l_fallback = 0
@@ -142,14 +161,55 @@ class Stepper:
         self._shift(y)
         sp = m.sponge
         if sp["width"] > 0.0 and sp["walls"]:
-            flags = np.array([w in sp["walls"] for w in ("outer", "bottom", "top")])
+            amp, z_c = self._far_field(y, m.t + dt)
+            self.far_field_amp = amp
             motion.sponge(y, P.mat, m.mat_kind, m.mat_par, dt, m.box[0], m.box[1], m.box[2], sp["width"],
-                          flags, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"])
+                          self.sponge_walls, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"],
+                          amp, z_c)
         vas.adapt(self)  # split/merge of gas particles after the full step (method.md §8)
         m.t += dt
         m.step += 1
         self._check_state()
         return dt
+
+    def _far_field(self, y, t: float) -> tuple[float, float]:
+        """(A, z_c) of the far-field sponge target p_inf(z) + A / |x - x_c| (cases.schema.Domain.
+        sponge_far_field; motion.sponge): ``far_field_amplitude`` of the total gas volume history
+        (P-12; all bubbles, both halves with a mirror plane), at the retarded time t - r_e / c with
+        r_e the distance from x_c = (0, z_c) to the nearest point of the sponges' inner edges and
+        z_c the symmetry plane or else the gas's mass centroid. The fit window FAR_FIELD_WINDOW is a
+        low-pass: it keeps the bubble's slow motion and leaves its short acoustic pulses to the
+        sponge to absorb. (0, 0) without the option. ``t``: the time of the state ``y``."""
+        m = self.model
+        if not m.sponge["far_field"]:
+            return 0.0, 0.0
+        P = m.parts
+        gas = P.bubble >= 0
+        mirror = not math.isnan(m.z_mirror)
+        vol = float(np.sum(P.m[gas] / y[4][gas])) * (2.0 if mirror else 1.0)
+        z_c = m.z_mirror if mirror else (float(np.sum(P.m[gas] * y[1][gas]) / np.sum(P.m[gas])) if gas.any() else 0.0)
+        hist = m.far_field
+        hist["t"] = np.append(hist["t"], t)
+        hist["v"] = np.append(hist["v"], vol)
+        r_e = self._edge_distance(z_c)
+        t_ret = t - r_e / self.c_water
+        keep = hist["t"] >= t_ret - FAR_FIELD_WINDOW
+        hist["t"], hist["v"] = hist["t"][keep], hist["v"][keep]
+        return far_field_amplitude(hist["t"], hist["v"], t_ret, FAR_FIELD_WINDOW, m.case.water.rho0), z_c
+
+    def _edge_distance(self, z_c: float) -> float:
+        """Distance from (0, z_c) to the nearest point of the sponges' inner edges."""
+        m = self.model
+        w = m.sponge["width"]
+        r_max, z_min, z_max = m.box
+        d = []
+        if self.sponge_walls[0]:
+            d.append(r_max - w)
+        if self.sponge_walls[1]:
+            d.append(z_c - (z_min + w))
+        if self.sponge_walls[2]:
+            d.append(z_max - w - z_c)
+        return max(min(d), 0.0)
 
     def _rk4(self, y0, k1, dt):
         """Classical RK4: y1 = y0 + dt/6 (k1 + 2 k2 + 2 k3 + k4)."""
@@ -173,7 +233,7 @@ class Stepper:
         if coef == 0.0:
             return
         s = self.stage(y, sound=False)
-        dr, dz = motion.shift(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, self.h, self.model.dx, coef,
+        dr, dz = motion.shift(s.n, s.ext, s.kind, s.ptr, s.nbr, self.h, self.model.dx, coef,
                               SHIFT_CAP * self.model.dx, self.model.z_mirror)
         y[0] += dr
         y[1] += dz

@@ -12,9 +12,15 @@ which is the hard case for a sponge.
 import numpy as np
 import pytest
 
+import cases
 import solver
+from solver.step import far_field_amplitude
 
 from solver_setup import water_model
+
+# a small closed water box with a sponge on its outer wall only
+BOX_SPONGE = {"domain.r_max": 0.2, "domain.z_min": -0.2, "domain.z_max": 0.2, "domain.walls": ["outer"],
+              "resolution.dx": 0.01, "domain.sponge": 0.05, "time.t_end": 1e-5, "gauges.0.r": 0.05}
 
 DX = 0.01
 SIGMA = 6 * DX
@@ -55,3 +61,48 @@ def test_sponge_reflects_less_than_five_percent():
     # (measured 0.34), so 0.2 marks a wall that reflects
     t, p_hard = run({**box, "domain.sponge": 0.0})
     assert np.max(np.abs(p_hard - p_free)[late]) / incident > 0.2
+
+
+def test_far_field_amplitude_is_the_volume_curvature_and_filters_acoustic_pulses():
+    """A = rho0 V''/(4 pi) at the retarded time (solver.step.far_field_amplitude): exact for a
+    parabola (the least-squares fit reproduces it to round-off), 0 before the window is covered, and
+    a pulse much shorter than the window (the acoustic part the sponge must absorb) is averaged out
+    far below its own curvature."""
+    window, rho0 = 2.0e-4, 1000.0
+    t = np.linspace(0.0, 1.0e-3, 1401)
+    a = 3.0e-3  # V'' in m^3/s^2
+    v = 1.0e-5 + 2.0e-3 * t + 0.5 * a * t**2
+    assert np.isclose(far_field_amplitude(t, v, 5.0e-4, window, rho0), rho0 * a / (4.0 * np.pi), rtol=1e-9)
+    assert far_field_amplitude(t, v, 0.5 * window - 1e-6, window, rho0) == 0.0
+    # a 10 us Gaussian blip of volume on top: its own curvature peaks at ~ dv / (10 us)^2
+    dv, width = 1.0e-8, 1.0e-5
+    blip = dv * np.exp(-(((t - 5.0e-4) / width) ** 2))
+    got = far_field_amplitude(t, v + blip, 5.0e-4, window, rho0) - rho0 * a / (4.0 * np.pi)
+    assert abs(got) < 0.01 * rho0 * (2.0 * dv / width**2) / (4.0 * np.pi)
+
+
+def test_far_field_sponge_needs_a_pressure_release_sponge():
+    with pytest.raises(cases.CaseError, match="sponge_far_field"):
+        cases.load("bubble-single", {"domain.sponge_velocity": True, "domain.sponge_far_field": True})
+
+
+def test_sponge_relaxes_to_the_far_field_target():
+    """With an amplitude A the sponge's ambient state is p_inf + A / |x - x_c| (motion.sponge):
+    after a relaxation much longer than 1/sigma every water particle deep in the layer has that
+    pressure, and the particles outside the layer are untouched."""
+    from solver import eos, motion
+
+    model = water_model({**BOX_SPONGE, "domain.sponge_velocity": False})
+    P, sp = model.parts, model.sponge
+    y = P.y.copy()
+    amp, z_c = -1.0e3, 0.02  # Pa m, m
+    walls = np.array([w in sp["walls"] for w in ("outer", "bottom", "top")])
+    motion.sponge(y, P.mat, model.mat_kind, model.mat_par, 1.0e3 / sp["sigma_max"], *model.box, sp["width"],
+                  walls, sp["sigma_max"], model.p_ref, model.case.water.rho0, model.gravity, False, amp, z_c)
+    kind, par = model.mat_kind[0], model.mat_par[0]
+    p = np.array([eos.pressure(kind, par, rho, 0.0) for rho in y[4]])
+    deep = P.r > model.box[0] - 0.5 * sp["width"]
+    target = model.p_ref + amp / np.hypot(P.r, P.z - z_c)
+    np.testing.assert_allclose(p[deep], target[deep], rtol=1e-9)
+    inside = P.r < model.box[0] - sp["width"]
+    np.testing.assert_array_equal(y[4][inside], P.y[4][inside])

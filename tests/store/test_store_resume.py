@@ -6,17 +6,18 @@ bitwise identical to the continuous one (every row, every snapshot field), which
 checkpoint holds the whole state and that no row is lost or repeated. That is the store's test.
 
 With the solver's default Verlet-list reuse (lists built with a skin and kept while no particle
-moved SKIN h / 2) a resumed run should differ from the continuous one by summation round-off only
+moved SKIN h / 2) a resumed run differs from the continuous one by summation round-off only
 (``restore`` rebuilds the lists where the continuous run kept older ones, so the neighbour order
 differs). Bound: ~15 steps x 4 RK4 stages x ~50 neighbour terms x 2.2e-16 ~ 1e-12 relative,
 times 10 for margin: rtol 1e-11. For scale, two continuous runs, one reusing lists and one
-rebuilding them every step, differ by at most 9e-11 Pa on ~1e5 Pa (1e-15). The resumed run
-misses the bound (measured with the solver of commit ca8ce2d, resume at step 5): the gauge
-pressure differs by up to 8e-6 Pa (8e-11 of p, 2e-7 of the 43 Pa precursor) and the time step
-at t = 33 us by 2.6e-8 relative, from both continuous runs alike; that is 1e4-1e5 times what the
-neighbour order alone does, so something a reused solver Stage carries (beyond the neighbour
-order) is not in the checkpoint or not rebuilt the same way. That case is an expected failure
-(strict: it turns into a failure the day it passes, so the mark is removed with the fix).
+rebuilding them every step, differ by at most 9e-11 Pa on ~1e5 Pa (1e-15). Until 2026-12-15 the
+resumed run missed this bound by 1e4-1e5 (gauge pressure off by 8e-6 Pa, the time step at 33 us
+by 2.6e-8 relative) and the case was a strict expected failure. It passes since particle shifting
+sums over both phases and no longer removes the component along the interface normal
+(solver/motion.py): that normal was a normalised sum over other-phase neighbours, and for a
+particle whose only other-phase neighbours sit at the kernel's edge the sum is tiny, so round-off
+in it (the neighbour order) turned the unit normal, and the shift, by O(1) -- the likely amplifier
+(measured only through this test passing).
 """
 
 from __future__ import annotations
@@ -52,12 +53,9 @@ def compare(a, b, rtol):
         np.testing.assert_allclose(a, b, rtol=rtol, atol=0)
 
 
-VERLET_XFAIL = pytest.mark.xfail(strict=True, raises=AssertionError, reason="resume with reused neighbour lists differs beyond round-off (see module docstring)")
-
-
 @pytest.mark.parametrize("reuse_lists, rtol", [
     pytest.param(False, 0.0, id="rebuilt-lists-bitwise"),
-    pytest.param(True, 1e-11, id="verlet-lists-roundoff", marks=VERLET_XFAIL),
+    pytest.param(True, 1e-11, id="verlet-lists-roundoff"),
 ])
 def test_resumed_run_matches_a_continuous_run(tmp_path, monkeypatch, reuse_lists, rtol):
     # chunks of one step each (a step takes far more than 1 ms): a checkpoint after every step,
