@@ -106,9 +106,10 @@ def shift(n, ext, kind, ptr, nbr, h, dx0, coef, cap, z_m):
     light gas fills. A bubble collapsing from rest (R 15 mm, p_g 15 kPa) followed Keller-Miksis
     within 2 % to R = 10 mm and then broke up (gas and water particles mixed over a 3 mm band,
     water at -3.6 MPa, 115 m/s) whatever the viscosity (alpha 0.02 or 0.05), merge threshold,
-    background pressure or h/dx (1.5, 2); with both phases in the sum it stayed coherent to
-    R = 8 mm and through its minimum. Over the whole cycle the spurious water speeds at the maximum
-    fell from 30-110 m/s to 1-2 m/s and the run went through collapse and rebound. Where the two
+    background pressure or h/dx (1.5, 2); with both phases in the sum it followed Keller-Miksis
+    within 2 % to R = 8 mm and went through a minimum (5.7 mm against 4.1 mm). Over the whole cycle
+    the largest particle speed at 0.6-1.0 ms fell from 53-169 m/s to 3-9 m/s (the interface moves
+    at 4-7 m/s then) and the run went through collapse and rebound. Where the two
     phases tile the plane with consistent volumes (a sharp interface) the both-phase sum has no
     component across it, so it does not push either phase into the other; the one-sided variant
     (remove only the normal component towards the other phase) grew the bubble less (R -5.2 %
