@@ -1,11 +1,11 @@
 """The bubble stage (method.md §3, §7, §10; paper §3): initial state, bubble histories, and the
 single-bubble cycle against Keller-Miksis.
 
-The fast tests check the built state and the history rows exactly (round-off). The two cycle tests
-are the issue's acceptance test (R_max and its time within 5 % of Keller-Miksis of the same initial
+The fast tests check the built state and the history rows exactly (round-off). The cycle test is
+the issue's acceptance test (R_max and its time within 5 % of Keller-Miksis of the same initial
 state, first collapse within 10 %, stable through collapse and rebound, >= 95 % of gas particle
-areas inside the VAS band), on one long run (``slow``, ~5 min on one core): all of it passes but
-the time of R_max, 5.1 % early (its strict xfail reason has the numbers).
+areas inside the VAS band); it is the suite's longest test (~6 min on two cores), in the default run
+because the issue asks for it in CI.
 """
 
 import math
@@ -83,24 +83,27 @@ def test_run_writes_bubble_rows_and_vas_counters():
 
 
 # The coarse cycle of the acceptance test: bubble-single with the z = 0 plane as a symmetry plane
-# (gravity off: buoyancy moves a 15 mm bubble ~0.1 mm in one 3 ms cycle), R0 = 3 dx, walls 8 R_max
+# (gravity off: buoyancy moves a 15 mm bubble ~0.1 mm in one 3 ms cycle), R0 = 3 dx, walls 12 R_max
 # from the centre with a pressure-release sponge of 0.8 R_max relaxing towards the far field of
 # the bubble's volume source (domain.sponge_far_field). The walls' distance matters through the
-# inertia of the water beyond the sponge (benchmarks/bubble_single.txt): at 4 R_max the bubble
-# peaks 22 % early and 11 % small with a plain sponge, 15 % early and 10 % small with the far field.
+# inertia of the water beyond the sponge (benchmarks/bubble_single.txt, all at dx = 1 mm with the
+# far field): walls 4 R_max away, R_max 15 % early and 10 % small; 8 R_max away, 5.1 % early and
+# 4.5 % small; 12 R_max (this run, 2026-12-15): 2.8 % early and 3.4 % small.
 CYCLE = {"resolution.dx": 1.0e-3, "resolution.h_factor": 2.0, "environment.gravity": False,
-         "domain.r_max": 0.12, "domain.z_min": 0.0, "domain.z_max": 0.12, "domain.mirror_z": 0.0,
+         "domain.r_max": 0.18, "domain.z_min": 0.0, "domain.z_max": 0.18, "domain.mirror_z": 0.0,
          "domain.walls": ["outer", "top"], "domain.sponge": 0.012, "domain.sponge_far_field": True,
          "time.t_end": 3.4e-3,
          "output.gauge_dt": 5e-6, "output.snapshot_times": [k * 1.0e-4 for k in range(1, 34)]}
 
 
-@pytest.fixture(scope="module")
-def cycle():
-    """The CYCLE run against Keller-Miksis of the same initial state (the discrete gas volume,
-    p_g0, gamma, p_inf, rho0 and the Tait sound speed of the built model): the run's summary, its
-    mass balance and the relative errors of R_max, its time and the first collapse time, and the
-    fraction of gas particle areas (all snapshots) inside the VAS band [alpha_m, alpha_s) V0."""
+def test_single_bubble_cycle_against_keller_miksis():
+    """R_max and its time within 5 % of Keller-Miksis of the same initial state (the discrete gas
+    volume, p_g0, gamma, p_inf, rho0 and the Tait sound speed of the built model), the first
+    collapse within 10 %, no blow-up, no NaN and mass to round-off through collapse and rebound,
+    and >= 95 % of the gas particle areas (all snapshots) inside the VAS band [alpha_m, alpha_s) V0
+    (tolerances from the issue). Measured 2026-12-15 without snapshots: R_max -3.4 % at -2.8 %,
+    first collapse -0.5 %; with snapshots the test took 6:18 on two cores (in the default run: it is
+    the issue's CI acceptance test, and the slowest test of the suite)."""
     case = cases.load("bubble-single", CYCLE)
     dx = case.resolution.dx
     model = build(case)
@@ -108,7 +111,10 @@ def cycle():
     mass0 = model.parts.m.sum()
     sink = MemorySink()
     out = run(model, sink)
+    assert out["status"] == "successful", out
+    assert math.isclose(model.parts.m.sum(), mass0, rel_tol=1e-12)
     t, vol = sink.series("bubbles", "volume")
+    assert np.all(np.isfinite(vol)) and t[-1] >= case.time.t_end - 1e-9
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
     _, extrema = solve(scene, np.array([0.0, 3.5e-3]))
     t_max, r_max = next((e[0], e[3]) for e in extrema if e[2] == "max")
@@ -119,33 +125,7 @@ def cycle():
     areas = np.concatenate([s["area"][s["bubble"] >= 0] for _, s in sink.snapshots]) / dx**2
     vas = case.numerics.vas
     inside = float(np.mean((areas >= vas.alpha_merge) & (areas < vas.alpha_split)))
-    return {"out": out, "mass": (model.parts.m.sum(), mass0), "finite": bool(np.all(np.isfinite(vol))),
-            "t_last": t[-1], "t_end": case.time.t_end,
-            "measured": {"R_max": R[k] / r_max - 1.0, "t_Rmax": t[k] / t_max - 1.0,
-                         "t_collapse": t_col / t_min - 1.0, "inside_band": inside}}
-
-
-@pytest.mark.slow
-def test_single_bubble_cycle_is_stable_and_collapses_on_time(cycle):
-    """Through collapse and rebound: no blow-up, no NaN, mass to round-off; R_max within 5 % and
-    the first collapse within 10 % of Keller-Miksis; >= 95 % of the gas areas in the VAS band
-    (tolerances from the issue). Measured 2026-12-15 (benchmarks/bubble_single.txt, the (1.0 mm,
-    0.120 m, far field on) run): R_max -4.5 %, collapse -1.1 %, 100 % in the band."""
-    assert cycle["out"]["status"] == "successful", cycle["out"]
-    assert math.isclose(*cycle["mass"], rel_tol=1e-12)
-    assert cycle["finite"] and cycle["t_last"] >= cycle["t_end"] - 1e-9
-    m = cycle["measured"]
-    assert abs(m["R_max"]) < 0.05 and abs(m["t_collapse"]) < 0.10 and m["inside_band"] >= 0.95, m
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured 2026-12-15 (benchmarks/bubble_single.txt, the (1.0 mm, 0.120 m, far field on) run): R_max "
-    "comes at 1.415 ms against Keller-Miksis' 1.491 ms, -5.1 % (the vertex of a parabola through the top "
-    "2 % gives 1.417 ms, so it is not the flat top's sampling); at dx 0.8 mm -5.6 % with R_max -3.6 %. "
-    "The cause is not pinned down: with a plain sponge at these walls the top came at ~1.40 ms (probe, 0.1 ms "
-    "sampling), and at walls 4 R_max the far field moves it from -22 % to -15 %, so the finite domain may "
-    "still be part of it"))
-def test_single_bubble_reaches_its_maximum_on_time(cycle):
-    """R_max's time within 5 % of Keller-Miksis (the issue's tolerance)."""
-    assert abs(cycle["measured"]["t_Rmax"]) < 0.05, cycle["measured"]
+    measured = {"R_max": R[k] / r_max - 1.0, "t_Rmax": t[k] / t_max - 1.0, "t_collapse": t_col / t_min - 1.0,
+                "inside_band": inside}
+    assert (abs(measured["R_max"]) < 0.05 and abs(measured["t_Rmax"]) < 0.05
+            and abs(measured["t_collapse"]) < 0.10 and inside >= 0.95), measured
