@@ -16,9 +16,9 @@ that radius R_d reaches R_max at 1.28 ms for R_d = 50 mm, 1.40 ms for 120 mm and
 unbounded (same R_max): the water inside R_d is the whole inertia. With
 ``domain.sponge_far_field`` the sponge relaxes towards the monopole far field
 p_inf + rho V''(t - r/c) / (4 pi r) instead (solver/step.py, far_field_amplitude), which puts the
-missing outer water's inertia back. The (1.0 mm, 0.12 m, on) run is tests/solver/test_bubble.py's
-acceptance configuration.
-Usage: .venv/bin/python benchmarks/bubble_single.py [--only 0,2] [--set key=json ...]
+missing outer water's inertia back. tests/solver/test_bubble.py's acceptance run is the
+(1.0 mm, on) configuration with L = 0.18 m (12 R_max), which is not among these runs.
+Usage: .venv/bin/python benchmarks/bubble_single.py [--only 0,2] [--set key.path=value ...]
 (--only: a subset of RUNS, by index; --set: extra case overrides for every run, for probes --
 with either option the outputs are printed, not written.)
 Writes benchmarks/bubble_single.txt (the printed table) and benchmarks/bubble_single.png.
@@ -125,7 +125,8 @@ def report(res) -> list[str]:
 
 def main():
     import argparse
-    import json
+
+    from service.cli import _overrides
 
     import matplotlib
 
@@ -134,9 +135,9 @@ def main():
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", default=None, help="comma-separated indices into RUNS")
-    ap.add_argument("--set", action="append", default=[], help="key=json case override for every run")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="case override for every run")
     args = ap.parse_args()
-    extra = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.set)}
+    extra = _overrides(args.set)
     picked = [RUNS[int(k)] for k in args.only.split(",")] if args.only else RUNS
     probe = bool(args.only or extra)
     out = []

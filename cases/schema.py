@@ -48,9 +48,9 @@ class Domain(_Strict):
     sponge_far_field: bool = Field(
         False,
         description="pressure-release sponges only (sponge_velocity = false): relax towards the monopole far "
-        "field p_inf(z) + A(t)/|x - x_c| of the bubbles instead of p_inf(z), A measured just inside the "
-        "sponge and low-passed, so that a small domain acts like unbounded water for the bubble's slow "
-        "motion (solver/motion.py, far_field_amplitude)",
+        "field p_inf(z) + A/|x - x_c| of the bubbles instead of p_inf(z), A = rho0 V''(t - r/c)/(4 pi) from "
+        "the total gas volume history, low-passed, so that the water beyond the walls is present as inertia "
+        "for the bubble's slow motion (solver/step.py, far_field_amplitude)",
     )
     mirror_z: float | None = Field(
         None, ge=-1.0e3, le=1.0e3,

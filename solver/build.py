@@ -272,7 +272,7 @@ def build(case) -> Model:
         z_mirror=z_m,
         box=(r_max, z_min, z_max),
         sponge={"width": width, "walls": walls, "velocity": case.domain.sponge_velocity,
-                "far_field": case.domain.sponge_far_field,
+                "far_field": case.domain.sponge_far_field, "c": c_water,
                 "sigma_max": SPONGE_STRENGTH * c_water / width if width > 0 else 0.0},
         gravity=gravity,
         p_ref=p_ref,

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from solver import eos
-from solver.ghosts import V, WALL, X, Z
+from solver.ghosts import V, X, Z
 from solver.kernel import f, w
 
 
@@ -91,7 +91,7 @@ def max_displacement(y, r0, z0):
 
 
 @njit(cache=True, parallel=True)
-def shift(n, ext, kind, ptr, nbr, h, dx0, coef, cap, z_m):
+def shift(n, ext, ptr, nbr, h, dx0, coef, cap, z_m):
     """Particle shifting of delta+-SPH (method.md §4):
     dr_i = -C Ma (2h)^2 sum_j [1 + R (W_ij / W(dx))^n] grad_i W_ij V_j, R = 0.2, n = 4,
     over all neighbours, both phases and walls (so particles keep off walls), with ``coef`` =

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from solver import ghosts, kernel, motion, neighbours, rates, vas
+from solver import ghosts, kernel, motion, neighbours, probes, rates, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, method.md §4)
@@ -84,9 +84,7 @@ class Stepper:
         self.cfl = case.time.cfl
         self.integrator = case.time.integrator
         self.phase = np.zeros(model.parts.n, np.int64)
-        self.far_field_amp = 0.0  # the last far-field amplitude A, Pa m (diagnostics)
         self.sponge_walls = np.array([w in model.sponge["walls"] for w in ("outer", "bottom", "top")])
-        self.c_water = float(model.info.get("tait_c0", case.water.c0))
         self.dt_first = model.info.get("dt_first", math.nan)
         self.last_stage: Stage | None = None
         self.n_l_fallback = 0
@@ -161,8 +159,7 @@ class Stepper:
         self._shift(y)
         sp = m.sponge
         if sp["width"] > 0.0 and sp["walls"]:
-            amp, z_c = self._far_field(y, m.t + dt)
-            self.far_field_amp = amp
+            amp, z_c = self._far_field(m.t + dt)
             motion.sponge(y, P.mat, m.mat_kind, m.mat_par, dt, m.box[0], m.box[1], m.box[2], sp["width"],
                           self.sponge_walls, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"],
                           amp, z_c)
@@ -172,27 +169,23 @@ class Stepper:
         self._check_state()
         return dt
 
-    def _far_field(self, y, t: float) -> tuple[float, float]:
+    def _far_field(self, t: float) -> tuple[float, float]:
         """(A, z_c) of the far-field sponge target p_inf(z) + A / |x - x_c| (cases.schema.Domain.
         sponge_far_field; motion.sponge): ``far_field_amplitude`` of the total gas volume history
         (P-12; all bubbles, both halves with a mirror plane), at the retarded time t - r_e / c with
         r_e the distance from x_c = (0, z_c) to the nearest point of the sponges' inner edges and
-        z_c the symmetry plane or else the gas's mass centroid. The fit window FAR_FIELD_WINDOW is a
+        z_c the gas's centroid (probes.bubble_rows: the symmetry plane where there is one). The fit window FAR_FIELD_WINDOW is a
         low-pass: it keeps the bubble's slow motion and leaves its short acoustic pulses to the
-        sponge to absorb. (0, 0) without the option. ``t``: the time of the state ``y``."""
+        sponge to absorb. (0, 0) without the option. ``t``: the time of the model's particle state."""
         m = self.model
         if not m.sponge["far_field"]:
             return 0.0, 0.0
-        P = m.parts
-        gas = P.bubble >= 0
-        mirror = not math.isnan(m.z_mirror)
-        vol = float(np.sum(P.m[gas] / y[4][gas])) * (2.0 if mirror else 1.0)
-        z_c = m.z_mirror if mirror else (float(np.sum(P.m[gas] * y[1][gas]) / np.sum(P.m[gas])) if gas.any() else 0.0)
+        rows = probes.bubble_rows(m.parts, len(m.bubble_names), m.info["symmetry_factor"], m.z_mirror)
+        z_c = float(np.nan_to_num(rows["centroid_z"][-1]))
         hist = m.far_field
         hist["t"] = np.append(hist["t"], t)
-        hist["v"] = np.append(hist["v"], vol)
-        r_e = self._edge_distance(z_c)
-        t_ret = t - r_e / self.c_water
+        hist["v"] = np.append(hist["v"], rows["volume"][-1])
+        t_ret = t - self._edge_distance(z_c) / m.sponge["c"]
         keep = hist["t"] >= t_ret - FAR_FIELD_WINDOW
         hist["t"], hist["v"] = hist["t"][keep], hist["v"][keep]
         return far_field_amplitude(hist["t"], hist["v"], t_ret, FAR_FIELD_WINDOW, m.case.water.rho0), z_c
@@ -233,7 +226,7 @@ class Stepper:
         if coef == 0.0:
             return
         s = self.stage(y, sound=False)
-        dr, dz = motion.shift(s.n, s.ext, s.kind, s.ptr, s.nbr, self.h, self.model.dx, coef,
+        dr, dz = motion.shift(s.n, s.ext, s.ptr, s.nbr, self.h, self.model.dx, coef,
                               SHIFT_CAP * self.model.dx, self.model.z_mirror)
         y[0] += dr
         y[1] += dz
