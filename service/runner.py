@@ -181,11 +181,12 @@ def execute_job(
     """``execute`` for a queued job (see the module docstring). ``CancelRequested`` and the
     infrastructure errors propagate."""
     import solver
+    from solver.sink import jsonable
 
     try:
         case = cases.load_dict(case_json)
         summary = execute(case, run_dir, progress, should_stop, phase, cancelled)
-        outcome = Outcome(summary["status"], summary.get("message"), _jsonable(summary))
+        outcome = Outcome(summary["status"], summary.get("message"), jsonable(summary))
     except cases.CaseError as exc:
         outcome = Outcome("failed", f"the case cannot run: {exc}", failure="case")
     except solver.SolverError as exc:
@@ -201,16 +202,3 @@ def execute_job(
     except FileNotFoundError:  # it wrote no results
         pass
     return outcome
-
-
-def _jsonable(value):
-    """The summary with numpy scalars and arrays turned into plain JSON values."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "tolist"):
-        return _jsonable(value.tolist())
-    if isinstance(value, float) and value != value:
-        return None
-    return value

@@ -27,11 +27,11 @@ from cases import case_hash
 from solver import probes
 from solver.build import build
 from solver.model import Model, Particles
-from solver.sink import BUBBLE_VARIABLES, DIAGNOSTIC_VARIABLES, GAUGE_VARIABLES
+from solver.sink import BUBBLE_VARIABLES, DIAGNOSTIC_VARIABLES, GAUGE_VARIABLES, TIME_RTOL, jsonable
 from solver.step import SolverError, Stepper
 from solver.tiers.shock_factor import shock_factors
 
-VERSION = "0.1.0"
+VERSION = "0.1.0"  # the package's version: pyproject.toml reads it from here
 CHUNK_SECONDS = 0.5
 REORDER_EVERY = 20  # steps between cell sorts of the real particles (memory locality)
 BYTES_PER_PARTICLE = 1500  # peak memory per fluid particle, RK4 (benchmarks/throughput.py)
@@ -119,11 +119,11 @@ class _Recorder:
             vec = np.concatenate([vec] + [b[k] for k in BUBBLE_VARIABLES])
         k = int(cur["next_sample"])
         tk = k * self.gauge_dt
-        if tk <= t * (1 + 1e-12) and tk <= m.case.time.t_end * (1 + 1e-12):
+        if tk <= t * (1 + TIME_RTOL) and tk <= m.case.time.t_end * (1 + TIME_RTOL):
             t_prev = cur.get("prev_t", t)
             v_prev = cur.get("prev_v", vec)
             times = []
-            while tk <= t * (1 + 1e-12) and tk <= m.case.time.t_end * (1 + 1e-12):
+            while tk <= t * (1 + TIME_RTOL) and tk <= m.case.time.t_end * (1 + TIME_RTOL):
                 times.append(tk)
                 k += 1
                 tk = k * self.gauge_dt
@@ -133,10 +133,10 @@ class _Recorder:
             self._emit(times, block)
             cur["next_sample"] = k
         cur["prev_t"], cur["prev_v"] = t, vec
-        if t >= cur["next_diag"] * (1 - 1e-12):
+        if t >= cur["next_diag"] * (1 - TIME_RTOL):
             row = probes.diagnostics_row(m, dt)
             self.rows["diagnostics"].append((t, row))
-            cur["next_diag"] = (math.floor(t / self.diag_dt * (1 + 1e-12)) + 1) * self.diag_dt  # on the k diagnostics_dt grid
+            cur["next_diag"] = (math.floor(t / self.diag_dt * (1 + TIME_RTOL)) + 1) * self.diag_dt  # on the k diagnostics_dt grid
 
     def _emit(self, times, block):
         ng = self.n_gauge
@@ -163,7 +163,7 @@ class _Recorder:
 
     def snapshot_due(self) -> bool:
         k = int(self.cur["next_snap"])
-        return k < len(self.snap_times) and self.model.t >= self.snap_times[k] * (1 - 1e-12)
+        return k < len(self.snap_times) and self.model.t >= self.snap_times[k] * (1 - TIME_RTOL)
 
     def flush(self, sink) -> None:
         """Hand the buffered rows to the sink, one block per group."""
@@ -190,22 +190,10 @@ def layout(model: Model) -> dict[str, Any]:
         "gauges": [{"name": g.name, "r": g.r, "z": g.z} for g in case.gauges],
         "bubbles": list(model.bubble_names),
         "variables": {"gauges": GAUGE_VARIABLES, "bubbles": BUBBLE_VARIABLES, "diagnostics": DIAGNOSTIC_VARIABLES},
-        "attrs": {"build": _jsonable(model.info), "shock_factors": _jsonable(shock_factors(case))},
+        "attrs": {"build": jsonable(model.info), "shock_factors": jsonable(shock_factors(case))},
         "resume": model.resumed,
         "resume_time": model.t if model.resumed else None,
     }
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def run_sph(model: Model, sink, progress: Callable | None = None, should_stop: Callable | None = None) -> dict:
@@ -221,16 +209,16 @@ def run_sph(model: Model, sink, progress: Callable | None = None, should_stop: C
     status, message = "successful", None
     dt = 0.0
     try:
-        while model.t < t_end * (1 - 1e-12):
+        while model.t < t_end * (1 - TIME_RTOL):
             if model.step >= case.time.max_steps:
                 raise SolverError(f"time.max_steps = {case.time.max_steps} reached at t = {model.t:.6e} s before t_end = {t_end} s")
             chunk0 = _time.perf_counter()
-            while model.t < t_end * (1 - 1e-12) and _time.perf_counter() - chunk0 < CHUNK_SECONDS:
+            while model.t < t_end * (1 - TIME_RTOL) and _time.perf_counter() - chunk0 < CHUNK_SECONDS:
                 if model.step % REORDER_EVERY == 0:
                     _reorder(model, stepper)
                 target = rec.next_event()
                 dt = stepper.step(target - model.t, observe=lambda stage, dt_: _observe(rec, sink, stage, dt_))
-                if abs(model.t - target) < 1e-12 * max(t_end, 1e-30):
+                if abs(model.t - target) < TIME_RTOL * max(t_end, 1e-30):
                     model.t = target
             rec.flush(sink)
             wall = _time.perf_counter() - wall0
@@ -238,7 +226,7 @@ def run_sph(model: Model, sink, progress: Callable | None = None, should_stop: C
                 frac = min(model.t / t_end, 1.0)
                 progress(frac, model.t, {"step": model.step, "dt": dt, "n_particles": model.parts.n,
                                          "wall_time": wall, "eta": wall * (1 - frac) / max(frac, 1e-12)})
-            if should_stop is not None and model.t < t_end * (1 - 1e-12) and should_stop():
+            if should_stop is not None and model.t < t_end * (1 - TIME_RTOL) and should_stop():
                 status, message = "dismissed", f"stopped on request at t = {model.t:.6e} s, step {model.step}"
                 break
             if _time.perf_counter() - last_ckpt >= case.output.checkpoint_every:

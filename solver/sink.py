@@ -13,9 +13,14 @@ strictly increasing times, later than every earlier row of the same group.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Protocol
 
 import numpy as np
+
+# Relative round-off allowed when a run's time is compared with a point of its output grid
+# (k gauge_dt, k diagnostics_dt, a snapshot time, t_end): a sum of steps misses one by a few ulps.
+TIME_RTOL = 1e-12
 
 # Variables of each result group: name -> (units, long_name). The solver and the fast tiers
 # write exactly these; the store copies the attributes onto the variables.
@@ -38,6 +43,21 @@ DIAGNOSTIC_VARIABLES = {
     "n_l_fallback": ("1", "particles whose renormalisation matrix fell back to identity, this step"),
     "step": ("1", "step number"),
 }
+
+
+def jsonable(value):
+    """``value`` in plain JSON values, as the sink's ``attrs`` and a run's summary must be: numpy
+    scalars and arrays as Python numbers and lists, tuples as lists, keys as strings, NaN and
+    infinities as None (JSON has neither)."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, (np.ndarray, np.generic)):
+        return jsonable(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 class Sink(Protocol):

@@ -38,7 +38,7 @@ import numpy as np
 
 from cases import CaseError, case_hash
 from solver.eos import charge_radius
-from solver.sink import BUBBLE_VARIABLES
+from solver.sink import BUBBLE_VARIABLES, TIME_RTOL
 from solver.tiers import bubble_ode, empirical
 from solver.tiers.shock_factor import charge_distances, shock_factors
 
@@ -67,7 +67,7 @@ def ambient_pressure(case, z):
 def sample_times(case) -> np.ndarray:
     """Row times 0, gauge_dt, 2 gauge_dt, ... up to t_end (inclusive within round-off)."""
     dt = case.output.gauge_dt
-    return dt * np.arange(int(np.floor(case.time.t_end / dt * (1.0 + 1e-12))) + 1)
+    return dt * np.arange(int(np.floor(case.time.t_end / dt * (1.0 + TIME_RTOL))) + 1)
 
 
 def bubble_names(case) -> list[str]:

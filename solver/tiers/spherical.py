@@ -32,7 +32,7 @@ import numpy as np
 from cases import CaseError
 from solver import eos
 from solver.build import materials
-from solver.sink import DIAGNOSTIC_VARIABLES
+from solver.sink import DIAGNOSTIC_VARIABLES, TIME_RTOL
 from solver.tiers import _layout, _Peaks, _summary, ambient_pressure, sample_times
 from solver.tiers import lagrangian1d as lg
 
@@ -318,7 +318,7 @@ def run(case, sink, times, attrs, start, progress=None, should_stop=None) -> dic
         peaks.add(times, p)
     sink.bubbles(times, **bubble_rows(scene, times, t, rec))
     diag_dt = case.output.diagnostics_dt or 10.0 * case.output.gauge_dt
-    rows = np.unique(np.searchsorted(t, diag_dt * np.arange(int(t[-1] / diag_dt * (1 + 1e-12)) + 1)))
+    rows = np.unique(np.searchsorted(t, diag_dt * np.arange(int(t[-1] / diag_dt * (1 + TIME_RTOL)) + 1)))
     rows = rows[rows < t.size]
     zeros = np.zeros(rows.size)
     sink.diagnostics(t[rows], mass=rec[rows, lg.MASS], energy=rec[rows, lg.ENERGY], n_particles=rec[rows, lg.N_ACTIVE],
