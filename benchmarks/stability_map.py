@@ -31,15 +31,16 @@ import sys
 import time
 from pathlib import Path
 
+from solver.eos import charge_radius
+
 HERE = Path(__file__).parent
 TIMEOUT_S = 600.0
-R0_TNT = lambda mass: (3.0 * mass / (4.0 * math.pi * 1630.0)) ** (1.0 / 3.0)  # noqa: E731
 
 
 def shock(mass=8.3, ppr=5, distance=5.0, **overrides) -> tuple[str, dict]:
     """The library charge of ``mass`` kg at ``ppr`` per radius on the auto domain, its gauge at
     ``distance`` charge radii on the equator, to 1.2 x the front's arrival there."""
-    r0 = R0_TNT(mass)
+    r0 = float(charge_radius(mass))
     return "shock-tnt-8.3kg", {"charges.0.mass": mass, "resolution.particles_per_radius": ppr,
                                "domain.size": "auto", "gauges.0.r": distance * r0,
                                "time.t_end": 1.2 * distance * r0 / 1480.0, "output.gauge_dt": 1e-6 * r0 / 0.1064,
@@ -91,7 +92,7 @@ def cells() -> dict[str, tuple[str, dict]]:
     out["bubble cut by the top wall"] = bubble(**{"bubbles.0.z": 0.029})
     out["bubbles overlapping"] = ("bubble-pair-g1.66", {"bubbles.1.z": "{z0}", "resolution.dx": 1.0e-3,
                                                         "time.t_end": 1.0e-4})
-    r0 = R0_TNT(8.3)
+    r0 = float(charge_radius(8.3))
     out["charge cut by the top wall"] = shock(**{"domain.size": "explicit", "domain.r_max": 1.0, "domain.z_min": -1.0,
                                                  "domain.z_max": 0.05})
     out["charge outside the domain"] = shock(**{"domain.size": "explicit", "domain.r_max": 1.0, "domain.z_min": 0.3,

@@ -12,13 +12,14 @@ from service.app import create_app
 from service.checks import assess
 from service.jobs import JobTable
 from service.settings import Settings
+from solver.eos import charge_radius
 
 pytestmark = pytest.mark.filterwarnings("ignore:Using `httpx` with `starlette.testclient`")
 _spec = importlib.util.spec_from_file_location("stability_map", Path(__file__).parents[1] / "benchmarks" / "stability_map.py")
 stability_map = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(stability_map)
 shock, bubble = stability_map.shock, stability_map.bubble
-R0 = stability_map.R0_TNT(8.3)
+R0 = float(charge_radius(8.3))
 
 
 @pytest.mark.parametrize("spec", [

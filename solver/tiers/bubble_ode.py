@@ -23,8 +23,9 @@ import numpy as np
 from scipy.integrate import BDF, LSODA, Radau
 from scipy.optimize import brentq
 
+from solver.eos import TAIT_GAMMA
+
 EQUATIONS = ("rayleigh-plesset", "keller-miksis", "gilmore")
-TAIT_N = 7.15  # Tait exponent of water (method.md P-7)
 
 # Integrator and error control: relative tolerance RTOL, absolute tolerance RTOL * ATOL_FRACTION
 # of the scales R_ref = largest R0 and U_ref = sqrt(p_ref / rho). Chosen with
@@ -101,7 +102,7 @@ def _terms(scene: Scene, R, U):
         m = (1.0 - U / c) * R
         f = (1.0 + U / c) * (pB - scene.p_inf) / rho + R * dpB / (rho * c) - 1.5 * (1.0 - U / (3.0 * c)) * U**2
         return m, f, 1.0 + U / c
-    n = TAIT_N
+    n = TAIT_GAMMA
     B = rho * c**2 / n
     ratio = (pB + B) / (scene.p_inf + B)
     C = c * ratio ** ((n - 1.0) / (2.0 * n))

@@ -15,10 +15,11 @@ import pytest
 
 import cases
 import solver
+from solver.eos import charge_radius
 from solver.tiers import spherical
 
 MASS = 1.0
-R0 = (3.0 * MASS / (4.0 * math.pi * 1630.0)) ** (1.0 / 3.0)
+R0 = float(charge_radius(MASS))
 DISTANCE = 4.0 * R0
 T_END = 9.0e-5  # the 1-D arrival at 4 R0 is 0.0655 ms, the peak 0.066 ms, theta 0.039 ms
 D45 = DISTANCE / math.sqrt(2.0)
