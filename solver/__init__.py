@@ -1,9 +1,9 @@
 """axisph solver: the axisymmetric delta+-SPH model (method.md) and the fast model tiers.
 
-``build(case) -> Model``; ``run(model, sink, progress=None, should_stop=None) -> dict``;
+``build(case) -> Model | TierModel``; ``run(model, sink, progress=None, should_stop=None) -> dict``;
 ``restore(case, state) -> Model``; ``estimate(case) -> {"n_particles", "memory_bytes"}``.
-``run`` dispatches on ``case.model``: "sph" runs the particle model, "empirical", "ode" and "1d"
-the fast tiers of ``solver.tiers`` (they take the case itself; ``build`` then returns the case).
+``build`` gives a case with ``model = "sph"`` its particle ``Model``, one of the fast tiers
+("empirical", "ode", "1d") a ``solver.tiers.TierModel``; ``run`` runs either.
 """
 
 from solver.build import build as _build_sph
@@ -11,20 +11,19 @@ from solver.run import VERSION as __version__
 from solver.run import estimate, restore, run_sph
 from solver.sink import MemorySink, Sink
 from solver.step import SolverError
+from solver.tiers.run import TierModel, run_tier
 
 
 def build(case):
-    """The model of a validated case: a particle Model for "sph", the case itself for the fast
-    tiers (they need nothing built)."""
-    return _build_sph(case) if case.model == "sph" else case
+    """The model of a validated case: a particle Model for "sph", a ``TierModel`` for the fast
+    tiers (they build their scene when they run)."""
+    return _build_sph(case) if case.model == "sph" else TierModel(case)
 
 
 def run(model, sink, progress=None, should_stop=None) -> dict:
-    """Run a built model (or a fast-tier case) to t_end, streaming results into ``sink``."""
-    if getattr(model, "model", "sph") in ("empirical", "ode", "1d"):
-        from solver.tiers import run_tier
-
-        return run_tier(model, sink, progress=progress, should_stop=should_stop)
+    """Run a built model to t_end, streaming results into ``sink``."""
+    if isinstance(model, TierModel):
+        return run_tier(model.case, sink, progress=progress, should_stop=should_stop)
     return run_sph(model, sink, progress=progress, should_stop=should_stop)
 
 

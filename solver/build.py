@@ -25,7 +25,7 @@ import numpy as np
 
 from solver import eos, remap
 from solver.eos import charge_radius
-from solver.tiers import ambient_pressure, empirical
+from solver.tiers import ambient_pressure, bubble_names, empirical
 from solver.model import Model, Particles
 
 # How far a wave travels before t_end (auto domain): at most AUTO_WAVE_SPEED_FACTOR c0 t_end for
@@ -260,7 +260,7 @@ def build(case) -> Model:
 
     wr, wz = wall_lattice(dx, h, r_max, z_min, z_max, walls)
     pad = 2.0 * h + 4 * dx
-    names = [b.name or f"bubble{k}" for k, b in enumerate(case.bubbles)] + [f"charge{k}" for k in range(len(case.charges))]
+    names = bubble_names(case) + [f"charge{k}" for k in range(len(case.charges))]
     gz = np.array([g.z if math.isnan(z_m) else z_m + abs(g.z - z_m) for g in case.gauges])
     for g, zg in zip(case.gauges, gz):
         if sphere is None and not (0.0 <= g.r <= r_max and z_min <= zg <= z_max):

@@ -33,7 +33,7 @@ from cases import CaseError
 from solver import eos
 from solver.build import materials
 from solver.sink import DIAGNOSTIC_VARIABLES, TIME_RTOL
-from solver.tiers import _layout, _Peaks, _summary, ambient_pressure, sample_times
+from solver.tiers.run import Peaks, ambient_pressure, sample_times, tier_layout, tier_summary
 from solver.tiers import lagrangian1d as lg
 
 CELL_STEPS_PER_CALL = 4.0e6  # cell updates per kernel call (about a second): progress, should_stop
@@ -306,12 +306,12 @@ def run(case, sink, times, attrs, start, progress=None, should_stop=None) -> dic
         "energy_error": float(np.max(np.abs(rec[:, lg.ENERGY] - rec[0, lg.ENERGY])) / rec[0, lg.ENERGY]),
         "cells_max": int(rec[:, lg.N_ACTIVE].max()),
     }
-    layout = _layout(case, attrs, "1-D spherical Lagrangian Godunov, linear between cell midpoints", ["products"])
+    layout = tier_layout(case, attrs, "1-D spherical Lagrangian Godunov, linear between cell midpoints", ["products"])
     layout["variables"]["diagnostics"] = DIAGNOSTIC_VARIABLES
     sink.start(layout)
     t = rec[:, lg.T]
     times = times[times <= t[-1]]
-    peaks = _Peaks(case)
+    peaks = Peaks(case)
     if case.gauges:
         p = _sampled(times, t, rec[:, lg.N_COLUMNS:])
         sink.gauges(times, p)
@@ -324,7 +324,7 @@ def run(case, sink, times, attrs, start, progress=None, should_stop=None) -> dic
     sink.diagnostics(t[rows], mass=rec[rows, lg.MASS], energy=rec[rows, lg.ENERGY], n_particles=rec[rows, lg.N_ACTIVE],
                      dt=rec[rows, lg.DT], n_split=zeros, n_merge=zeros, n_axis_reflections=zeros, n_l_fallback=zeros,
                      step=rows.astype(float))
-    summary = _summary(result.status, grid.t, grid.steps, start, peaks.summary(), result.message)
+    summary = tier_summary(result.status, grid.t, grid.steps, start, peaks.summary(), result.message)
     summary["n_particles"] = grid.n
     sink.finish(result.status, result.message, summary["wall_time"])
     if result.status == "failed":

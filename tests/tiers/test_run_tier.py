@@ -123,7 +123,7 @@ def test_integrator_failure_is_a_solver_error(monkeypatch):
     case = cases.load("bubble-single", {"model": "ode"})
     sink = MemorySink()
     with pytest.raises(solver.SolverError, match="underflow"):
-        solver.run(case, sink)
+        solver.run(solver.build(case), sink)
     assert sink.status == "failed"
     assert sink.series("gauges", "pressure")[0].size > 0  # what was computed is kept
 
