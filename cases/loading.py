@@ -22,11 +22,16 @@ from pydantic import ValidationError
 from cases.schema import Case
 
 LIBRARY = Path(__file__).parent / "library"
-# Alternatives of which a case gives one: overriding one drops the other, so that
-# ``--set resolution.dx=0.01`` works on a case that gives particles_per_radius.
+# Alternatives of which a case gives one: overriding one drops the others, so that
+# ``--set resolution.dx=0.01`` works on a case that gives particles_per_radius, and an accuracy
+# target (``accuracy.<quantity>``) on a case that gives a model and spacing (and back).
+PICKED = ("model", "resolution.dx", "resolution.particles_per_radius", "initial.remap")
 ALTERNATIVES = {
-    "resolution.dx": "resolution.particles_per_radius",
-    "resolution.particles_per_radius": "resolution.dx",
+    "resolution.dx": ("resolution.particles_per_radius", "accuracy"),
+    "resolution.particles_per_radius": ("resolution.dx", "accuracy"),
+    "model": ("accuracy",),
+    "initial.remap": ("accuracy",),
+    "accuracy": PICKED,
 }
 
 
@@ -54,15 +59,26 @@ def _parse_scalar(text: str) -> Any:
 
 
 def apply_overrides(data: dict, overrides: dict[str, Any] | None) -> dict:
-    """Return a copy of ``data`` with each dotted ``key.path`` set to its value."""
+    """Return a copy of ``data`` with each dotted ``key.path`` set to its value (dropping its
+    ``ALTERNATIVES``). Overrides that set both an accuracy target and a model, spacing or remap
+    are refused: either could be meant."""
     out = copy.deepcopy(data)
+    targets = [p for p in overrides or {} if p.split(".")[0] == "accuracy"]
+    picked = [p for p in overrides or {} if p in PICKED or p.startswith("initial.remap.")]
+    if targets and picked:
+        raise CaseError([(targets[0], f"an accuracy target picks the model and resolution; these overrides also set "
+                                      f"{', '.join(picked)} (give one or the other)")])
     for path, value in (overrides or {}).items():
         if isinstance(value, str):
             value = _parse_scalar(value)
-        if path in ALTERNATIVES:
-            section, key = ALTERNATIVES[path].split(".")
-            if isinstance(out.get(section), dict):
-                out[section].pop(key, None)
+        for other in ALTERNATIVES.get("accuracy" if path in targets else path, ()):
+            *sections, key = other.split(".")
+            node = out
+            for section in sections:
+                node = node.get(section) if isinstance(node, dict) else None
+            if isinstance(node, dict) and node.pop(key, None) is not None and other == "accuracy" \
+                    and out.get("model") == "auto":
+                del out["model"]  # the model the dropped target was to pick
         keys = path.split(".")
         node: Any = out
         for depth, key in enumerate(keys):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from cases.free_field import free_field_errors, remap_errors
 
@@ -102,8 +102,56 @@ class Resolution(_Strict):
 
     @model_validator(mode="after")
     def _one(self) -> Resolution:
-        if (self.dx is None) == (self.particles_per_radius is None):
+        if self.dx is not None and self.particles_per_radius is not None:
             raise ValueError("give exactly one of resolution.dx or resolution.particles_per_radius")
+        return self
+
+
+DEFAULT_PARTICLES_PER_RADIUS = 10.0  # the spacing of a case that gives none (and no accuracy target)
+# The quantities of the error model (solver/accuracy.py), by stage.
+SHOCK_TARGETS = ("peak_pressure", "arrival_time", "decay_time", "impulse")
+BUBBLE_TARGETS = ("max_radius_time", "max_radius", "collapse_time", "min_radius")
+TARGET_RANGE = (0.001, 1.0)  # 0.1 % to 100 %: no band of the error model is narrower than 0.1 %
+
+
+def _target(what: str):
+    # the range checked by Accuracy._range, whose message says the unit too
+    return Field(None, json_schema_extra={"minimum": TARGET_RANGE[0], "maximum": TARGET_RANGE[1]},
+                 description=f"largest error of the {what} the case accepts, a fraction ({TARGET_RANGE[0]:g} to "
+                             f"{TARGET_RANGE[1]:g}; 0.05 = 5 %)")
+
+
+class Accuracy(_Strict):
+    """What a case needs instead of how to compute it: the largest error of each named quantity,
+    as a fraction of it. The project then picks the cheapest model and resolution whose measured
+    error band (solver/accuracy.py) lies within every target (service/select.py); the quantities
+    are the error model's: shock ones need a charge, bubble ones a bubble."""
+
+    peak_pressure: float | None = _target("shock's peak pressure at the gauges")
+    arrival_time: float | None = _target("shock's arrival time")
+    decay_time: float | None = _target("shock's decay time theta")
+    impulse: float | None = _target("shock's impulse over 5 theta")
+    max_radius_time: float | None = _target("time of the bubble's first maximum")
+    max_radius: float | None = _target("bubble's first maximum radius")
+    collapse_time: float | None = _target("bubble's first collapse time (its period)")
+    min_radius: float | None = _target("bubble's radius at its first collapse")
+
+    @field_validator("*")
+    @classmethod
+    def _range(cls, value: float | None) -> float | None:
+        if value is not None and not TARGET_RANGE[0] <= value <= TARGET_RANGE[1]:
+            raise ValueError(f"must lie in {TARGET_RANGE[0]:g} to {TARGET_RANGE[1]:g}, a fraction of the quantity "
+                             f"(0.05 = 5 %), not {value:g}")
+        return value
+
+    def targets(self) -> dict[str, float]:
+        """The quantities given, with their fractions."""
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+    @model_validator(mode="after")
+    def _some(self) -> Accuracy:
+        if not self.targets():
+            raise ValueError(f"give at least one target: {', '.join(SHOCK_TARGETS + BUBBLE_TARGETS)}")
         return self
 
 
@@ -252,14 +300,21 @@ class Numerics(_Strict):
 class Case(_Strict):
     name: str = Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9._-]+$")
     description: str = ""
-    model: Literal["sph", "ode", "empirical", "1d"] = Field(
+    model: Literal["sph", "ode", "empirical", "1d", "auto"] = Field(
         "sph",
         description="sph: the axisymmetric particle model; empirical: shock fits; ode: spherical-bubble equations; "
         "1d: one charge in free water by a 1-D spherical Lagrangian Godunov scheme (solver/tiers/spherical.py; "
-        "resolution in cells per charge radius; scenes it cannot stand for are refused, cases/free_field.py)",
+        "resolution in cells per charge radius; scenes it cannot stand for are refused, cases/free_field.py); "
+        "auto (the default with an accuracy target): picked with the resolution by the target",
+    )
+    accuracy: Accuracy | None = Field(
+        None, description="what the case needs instead of a model and resolution: the largest error of each quantity "
+        "(a fraction); the cheapest model and resolution that meet it are picked, and the results' attributes say "
+        "which and why (service/select.py). A case with a target gives no model, resolution.dx, "
+        "resolution.particles_per_radius or initial.remap of its own",
     )
     domain: Domain = Field(default_factory=Domain)
-    resolution: Resolution = Field(default_factory=lambda: Resolution(particles_per_radius=10))
+    resolution: Resolution = Field(default_factory=lambda: Resolution(particles_per_radius=DEFAULT_PARTICLES_PER_RADIUS))
     time: Time
     environment: Environment = Field(default_factory=Environment)
     water: Water = Field(default_factory=Water)
@@ -270,12 +325,22 @@ class Case(_Strict):
     gauges: list[Gauge] = Field(default_factory=list, max_length=256)
     output: Output = Field(default_factory=Output)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _picked(cls, data):
+        """With an accuracy target the model and spacing are the target's to pick: model defaults
+        to 'auto' and the resolution to no spacing."""
+        if isinstance(data, dict) and data.get("accuracy") is not None:
+            data = {"model": "auto", "resolution": {}} | data
+        return data
+
     @model_validator(mode="after")
     def _scene(self) -> Case:
         if not self.charges and not self.bubbles:
             raise ValueError("give at least one entry in charges or bubbles")
         if self.charges and self.bubbles:
             raise ValueError("charges (shock stage) and bubbles (bubble stage) cannot be mixed in one case")
+        self._target()
         names = [g.name for g in self.gauges]
         if len(set(names)) != len(names):
             raise ValueError("gauge names must be unique")
@@ -301,6 +366,29 @@ class Case(_Strict):
                         f"r in [0, {self.domain.r_max}], z in [{self.domain.z_min}, {self.domain.z_max}]"
                     )
         return self
+
+    def _target(self) -> None:
+        """An accuracy target and an explicit model, spacing or remap are exclusive (either could
+        be meant); without a target, exactly one spacing."""
+        r = self.resolution
+        if self.accuracy is None:
+            if self.model == "auto":
+                raise ValueError("model: 'auto' is picked by an accuracy target; give accuracy, or another model")
+            if r.dx is None and r.particles_per_radius is None:
+                raise ValueError("resolution: give exactly one of resolution.dx or resolution.particles_per_radius "
+                                 "(or an accuracy target, which picks it)")
+            return
+        own = [f"model = '{self.model}'"] if self.model != "auto" else []
+        own += [f"resolution.{k}" for k in ("dx", "particles_per_radius") if getattr(r, k) is not None]
+        own += ["initial.remap"] if self.initial.remap is not None else []
+        if own:
+            raise ValueError(f"accuracy: a target picks the model and resolution; this case also sets {', '.join(own)} "
+                             "(leave out one or the other)")
+        wrong = [(q, "bubble", "bubbles") for q in self.accuracy.targets() if q in BUBBLE_TARGETS and not self.bubbles]
+        wrong += [(q, "shock", "charges") for q in self.accuracy.targets() if q in SHOCK_TARGETS and not self.charges]
+        if wrong:
+            raise ValueError("\n".join(f"accuracy.{q}: a {stage} quantity; this case has no {what}"
+                                        for q, stage, what in wrong))
 
     def sphere_centre(self) -> float:
         """z of the centre of a spherical domain: the volume centroid sum R^3 z / sum R^3 of the

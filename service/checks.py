@@ -9,9 +9,9 @@ which writes the same warnings into its results.
 
 The estimate of an SPH case is its built particle count, its time steps and its wall time on
 this machine (``solver.cost``: the steps from the time-step rule applied to the scene's fast tier,
-the throughput from a timed probe once per process, plus the measured dry build), and for every
-model the expected error band of its results (``solver.accuracy``, from the committed
-benchmarks).
+the throughput from a timed probe once per process, plus the measured dry build), that of a 1-D
+case ``solver.cost.one_d_wall_time``, and for every model the expected error band of its results
+(``solver.accuracy``, from the committed benchmarks).
 """
 
 from __future__ import annotations
@@ -131,20 +131,30 @@ def gauge_warnings(model) -> list[str]:
 def assess(case_json: dict, max_particles: int) -> dict:
     """The size, cost and expected error of a validated case (its JSON dict), the errors that
     would fail it at once (``(field, message)`` pairs) and the warnings its results will carry.
-    An SPH case is dry-built (``solver.build``) unless it has more than ``max_particles``
+    A case with an accuracy target is assessed as the case it picks (``service.select``; the
+    record is the estimate's ``selection``). An SPH case is dry-built (``solver.build``) unless it has more than ``max_particles``
     particles (it is refused for that alone, and its steps and wall time are then not estimated:
     None)."""
     import solver
     from solver import accuracy, cost
+    from solver.build import charge_radius, spacing
 
     from service.runner import build
 
-    case = cases.load_dict(case_json)
+    from service.select import resolve
+
+    case, selection = resolve(cases.load_dict(case_json))
     groups = rows(case)
     values = sum(n * columns for n, columns in groups.values())
     estimate = {"n_particles": 0, "memory_bytes": values * BYTES_PER_VALUE, "values": values,
                 "snapshots": len(case.output.snapshot_times), "steps": None, "particle_steps_per_s": None,
                 "wall_s": groups["gauges"][0] * TIER_ROW_S, "error": accuracy.band(case)}
+    if selection is not None:
+        estimate["selection"] = selection
+    if case.model == "1d":
+        mass = case.charges[0].mass
+        estimate["wall_s"] = cost.one_d_wall_time(mass, charge_radius(mass) / spacing(case), case.time.t_end,
+                                                  case.water.c0)
     errors, warnings = scene_errors(case), []
     if case.model == "sph":
         try:

@@ -40,6 +40,26 @@ def _overrides(pairs: list[str]) -> dict[str, str]:
     return out
 
 
+def _targets(specs: list[str] | None) -> dict[str, float]:
+    """``--accuracy peak=5%,arrival_time=0.01`` as overrides ``{"accuracy.peak_pressure": 0.05,
+    ...}``: each quantity by its name in ``cases.schema.Accuracy`` (the error model's) or a start
+    of it that names one alone, each target a fraction or a per cent."""
+    from cases.schema import Accuracy
+
+    names, out = list(Accuracy.model_fields), {}
+    for item in (part.strip() for spec in specs or [] for part in spec.split(",")):
+        key, sep, value = (x.strip() for x in item.partition("="))
+        found = [n for n in names if n == key] or [n for n in names if key and n.startswith(key)]
+        if not sep or len(found) != 1:
+            raise cases.CaseError([("--accuracy", f"'{item}' is not quantity=fraction (or per cent, 5%) with one "
+                                                  f"quantity of {', '.join(names)}")])
+        try:
+            out[f"accuracy.{found[0]}"] = float(value.removesuffix("%")) / (100.0 if value.endswith("%") else 1.0)
+        except ValueError:
+            raise cases.CaseError([("--accuracy", f"'{value}' is no fraction (0.05) or per cent (5%)")]) from None
+    return out
+
+
 def _positive(text: str) -> float:
     value = float(text)
     if not value > 0:
@@ -62,12 +82,16 @@ def cmd_run(args) -> int:
     import store
     from service.checks import scene_errors
     from service.runner import Eta, execute
+    from service.select import resolve, text
 
-    case = cases.load(args.case, _overrides(args.set))
+    case = cases.load(args.case, _overrides(args.set) | _targets(args.accuracy))
     if args.dry_run:
         return _print_estimate(case)
     if not args.out:
         return _fail(2, "--out is required (the run folder)")
+    case, selection = resolve(case)
+    if selection is not None:
+        print("\n".join(text(selection)))
     if errors := scene_errors(case):
         raise cases.CaseError(errors)
     out = Path(args.out)
@@ -103,7 +127,8 @@ def cmd_run(args) -> int:
 
     previous = signal.signal(signal.SIGINT, interrupt)
     try:
-        summary = execute(case, out, progress=progress, should_stop=lambda: bool(stop), phase=phase)
+        summary = execute(case, out, progress=progress, should_stop=lambda: bool(stop), phase=phase,
+                          selection=selection)
     except solver.SolverError as exc:
         return _fail(1, f"the run failed: {exc} (results up to the failure are in {out})")
     finally:
@@ -125,7 +150,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_estimate(args) -> int:
-    return _print_estimate(cases.load(args.case, _overrides(args.set)))
+    return _print_estimate(cases.load(args.case, _overrides(args.set) | _targets(args.accuracy)))
 
 
 def _print_estimate(case) -> int:
@@ -141,9 +166,14 @@ def _print_estimate(case) -> int:
 
 
 def estimate_lines(name: str, model: str, e: dict) -> list[str]:
-    """An estimate (``service.checks.assess``) in words: size, steps, wall time, error band."""
+    """An estimate (``service.checks.assess``) in words: the pick of an accuracy target, size,
+    steps, wall time, error band."""
     from solver import accuracy
 
+    from service.select import text
+
+    picked = text(e["selection"]) if e.get("selection") else []
+    model = e["selection"]["model"] if picked else model
     size = f"{e['n_particles']:,} particles, " if e["n_particles"] else ""
     line = f"{name} ({model}): {size}{e['memory_bytes'] / 2**30:.3g} GiB, {e['values']:,.0f} result values"
     if e["steps"] is not None:
@@ -155,7 +185,7 @@ def estimate_lines(name: str, model: str, e: dict) -> list[str]:
         line += f", expected wall time {_duration(e['wall_s'])}"
         if e["particle_steps_per_s"]:
             line += f" (at {e['particle_steps_per_s']:,.0f} particle-steps/s, measured on this machine now)"
-    return [line] + accuracy.text(e["error"])
+    return picked + [line] + accuracy.text(e["error"])
 
 
 def progress_words(t: float, info: dict, eta: float | None) -> str:
@@ -405,6 +435,12 @@ def cmd_cases(args) -> int:
     return 0
 
 
+def accuracy_option(q) -> None:
+    q.add_argument("--accuracy", action="append", metavar="QUANTITY=TARGET",
+                   help="the error the case needs, e.g. peak=5%% or collapse_time=0.02 (repeat, or comma-separated): "
+                        "the cheapest model and resolution that meet it are picked (README, 'Accuracy targets')")
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="axisph", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -425,11 +461,13 @@ def parser() -> argparse.ArgumentParser:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--dry-run", action="store_true", help="print the estimate (size, steps, wall time, error band) "
                                                           "and stop")
+    accuracy_option(q)
     q.set_defaults(func=cmd_run)
 
     q = sub.add_parser("estimate", help="size, steps, wall time and expected error of a case, before running it")
     q.add_argument("case", help="library case name or TOML file")
     q.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a case field")
+    accuracy_option(q)
     q.set_defaults(func=cmd_estimate)
 
     q = sub.add_parser("cases", help="list the case library, or show one case")

@@ -230,8 +230,9 @@ class Service:
                         for k in nodes)]
 
     def provenance(self, job: Job, group: str) -> dict[str, Any]:
-        """Where a download comes from: the run, its case and the code that ran it
-        (``series.encode`` puts it in every format)."""
+        """Where a download comes from: the run, its case (and the model and resolution its
+        accuracy target picked) and the code that ran it (``series.encode`` puts it in every
+        format)."""
         import store
 
         attrs = store.open_run(self.settings.run_dir(job.id)).attrs
@@ -240,6 +241,7 @@ class Service:
             "group": group, "status": job.status, "solver_version": attrs.get("solver_version"),
             "service_version": self.version, "created": attrs.get("created"), "finished": attrs.get("finished"),
             "resumes": attrs.get("resumes"), "warnings": list(attrs.get("warnings") or []), "case": job.case,
+            "selection": attrs.get("selection"),  # what an accuracy target picked (service.select)
         }
 
     def delete(self, job: Job) -> bool:

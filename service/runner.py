@@ -93,17 +93,19 @@ def build(case, state: dict | None = None):
 
 class ResultsWriter(store.RunWriter):
     """The run's ``store.RunWriter``, with the warnings that the built model gives about its
-    gauges (``service.checks.gauge_warnings``) added to the results' ``warnings`` at start, and
-    a run stopped by ``CancelRequested`` (which the solver records as failed) recorded as
-    dismissed."""
+    gauges (``service.checks.gauge_warnings``) added to the results' ``warnings`` at start, the
+    record of an accuracy target's pick as their ``selection`` (``service.select``), and a run
+    stopped by ``CancelRequested`` (which the solver records as failed) recorded as dismissed."""
 
-    def __init__(self, run_dir: Path, warnings: list[str], cancelled: Callable[[], bool]):
+    def __init__(self, run_dir: Path, warnings: list[str], cancelled: Callable[[], bool],
+                 selection: dict | None = None):
         super().__init__(run_dir)
-        self.warnings, self.cancelled = warnings, cancelled
+        self.warnings, self.cancelled, self.selection = warnings, cancelled, selection
 
     def start(self, layout: dict[str, Any]) -> None:
         attrs = layout.get("attrs") or {}
-        super().start(layout | {"attrs": attrs | {"warnings": [*attrs.get("warnings", []), *self.warnings]}})
+        attrs = attrs | {"warnings": [*attrs.get("warnings", []), *self.warnings]}
+        super().start(layout | {"attrs": attrs | ({"selection": self.selection} if self.selection else {})})
 
     def finish(self, status: str, message: str | None = None, wall_time: float = 0.0) -> None:
         if self.cancelled():
@@ -118,14 +120,18 @@ def execute(
     should_stop: Callable[[], bool] | None = None,
     phase: Phase | None = None,
     cancelled: Callable[[], bool] = lambda: False,
+    selection: dict | None = None,
 ) -> dict[str, Any]:
     """Run ``case`` (a validated ``cases.Case``) into ``run_dir``; returns ``solver.run``'s
     summary. A numerical blow-up raises ``solver.SolverError`` after the writer recorded it; a
     case the solver refuses, ``cases.CaseError``. ``phase``: see the module docstring;
-    ``cancelled()`` tells the writer that a ``CancelRequested`` stopped the run."""
+    ``cancelled()`` tells the writer that a ``CancelRequested`` stopped the run. A case with an
+    accuracy target runs as the case it picks (``service.select.resolve``); the record of the
+    pick, or ``selection`` for a case already picked so, goes into the results' attributes."""
     import solver
 
     from service.checks import gauge_warnings
+    from service.select import resolve
 
     phase = phase or (lambda text: None)
     run_dir = Path(run_dir)
@@ -133,9 +139,11 @@ def execute(
     if state is None and run_dir.exists():
         shutil.rmtree(run_dir)
     phase(BUILDING if state is None else RESTORING)
+    if case.accuracy is not None:
+        case, selection = resolve(case)
     model = build(case, state)
     phase(None)
-    writer = ResultsWriter(run_dir, gauge_warnings(model), cancelled)
+    writer = ResultsWriter(run_dir, gauge_warnings(model), cancelled, selection)
     with compile_phases(phase):
         return solver.run(model, writer, progress=progress, should_stop=should_stop)
 

@@ -14,6 +14,12 @@ this is an upper bound for a charge; a bubble's cycles repeat). A scene with sev
 takes its largest (the longest products phase). Checked against real runs in
 tests/solver/test_cost.py and benchmarks/estimate_check.py.
 
+The 1-D tier (``one_d_wall_time``). Its step is dt ~ R0/(N c) and its window the cells the
+front has reached, r_f ~ R0 + c0 t, so steps grow as N t/R0 and cells as N (1 + c0 t/R0): the wall
+time is W_ref (N/N_ref)^2 g(t/R0)/g(t_ref/R0_ref), g(x) = x (1 + c0 x), scaled from the finest
+level of benchmarks/spherical_reference.txt (``ONE_D_REFERENCE``, one thread), which the other
+levels from 200 cells up follow within 1.5 x (tests/solver/test_cost.py).
+
 Wall time. Steps times the cost of a step on this machine, a + b N for N fluid particles,
 measured by ``step_cost``: a short timed probe (the median of ``PROBE_STEPS`` steps of a small
 library model at two sizes, after one untimed step that loads the compiled kernels), once per process and per
@@ -44,6 +50,22 @@ PROBES = {
               "resolution.particles_per_radius", (5, 10)),
     "bubble": ("bubble-single", {"time.t_end": 1.0e-3}, "resolution.dx", (2.4e-3, 1.2e-3)),
 }
+
+# benchmarks/spherical_reference.txt: 8.3 kg TNT to 2.1 ms at 1600 cells per charge radius, one thread
+ONE_D_REFERENCE = {"mass": 8.3, "t_end": 2.1e-3, "cells_per_radius": 1600.0, "wall_s": 1449.3, "c0": 1480.0}
+
+
+def one_d_wall_time(mass: float, cells_per_radius: float, t: float, c0: float = 1480.0) -> float:
+    """Seconds of the 1-D tier for a charge of ``mass`` kg run to ``t`` at ``cells_per_radius``
+    in water of sound speed ``c0`` (module docstring)."""
+    ref = ONE_D_REFERENCE
+
+    def g(time, radius, c):
+        return time / radius * (1.0 + c * time / radius)
+
+    scale = g(t, eos.charge_radius(mass), c0) / g(ref["t_end"], eos.charge_radius(ref["mass"]), ref["c0"])
+    return ref["wall_s"] * (cells_per_radius / ref["cells_per_radius"]) ** 2 * scale
+
 
 def kind(case) -> str:
     """The probe that stands for a case: "shock" with a charge, else "bubble"."""

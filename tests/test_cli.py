@@ -64,6 +64,24 @@ def test_estimate_and_dry_run(tmp_path, capsys, sph_compiled):
     assert "charges.0.mass" in capsys.readouterr().err
 
 
+def test_an_accuracy_target_picks_the_model_and_the_results_say_so(tmp_path, capsys):
+    """``--accuracy peak=5%``: the fits' committed band (-3.8 to +4.5 %) meets it and costs least;
+    the run records the pick in its results' attributes. Too tight a target is refused, exit 2."""
+    out = tmp_path / "picked"
+    assert cli.main(["run", "shock-tnt-8.3kg", "--accuracy", "peak=5%", "--out", str(out), "--quiet"]) == 0
+    assert "picked empirical" in capsys.readouterr().out
+    run = store.open_run(out)
+    assert run.attrs["selection"]["model"] == "empirical" and run.case["model"] == "empirical"
+    assert run.attrs["selection"]["target"] == {"peak_pressure": 0.05}
+    # the same as a fraction, with --dry-run and estimate: nothing runs, the pick is printed
+    assert cli.main(["run", "shock-tnt-8.3kg", "--accuracy", "peak_pressure=0.02", "--dry-run"]) == 0
+    assert "picked 1d at " in capsys.readouterr().out
+    assert cli.main(["estimate", "shock-tnt-8.3kg", "--accuracy", "peak=0.2%"]) == 2
+    assert "accuracy.peak_pressure: no model here meets +-0.2 %" in capsys.readouterr().err
+    assert cli.main(["estimate", "shock-tnt-8.3kg", "--accuracy", "max=5%"]) == 2  # max_radius or max_radius_time
+    assert "--accuracy" in capsys.readouterr().err
+
+
 def test_bad_case_exits_2_naming_the_field(tmp_path, capsys):
     assert cli.main(["run", "shock-tnt-8.3kg", "--out", str(tmp_path / "x"), "--set", "charges.0.mass=-1"]) == 2
     assert "charges.0.mass" in capsys.readouterr().err

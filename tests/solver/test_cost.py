@@ -91,3 +91,17 @@ def test_a_band_says_how_the_case_differs_from_the_measured_scene():
     other = accuracy.band(_shock(**{"numerics.viscosity": "delta"}))
     assert other["quantities"] == {} and "numerics.viscosity" in other["notes"][0]
     assert accuracy.band(cases.load("bubble-single", {"model": "ode"}))["quantities"] == {}
+
+
+def test_one_d_wall_time_follows_the_committed_ladder():
+    """cost.one_d_wall_time, scaled from the finest level of benchmarks/spherical_reference.txt,
+    against that file's wall times of the levels from 200 cells per radius (below, a run's fixed
+    cost, not the N^2 of its cells and steps, sets the time)."""
+    text = (BENCHMARKS / "spherical_reference.txt").read_text().split("gauge R2m")[0]
+    rows = [line.split() for line in text.splitlines() if re.match(r"\s+\d+\s+[\d.]+\s+[\d.]+", line)]
+    walls = {float(r[0]): float(r[-1]) for r in rows}
+    assert min(walls) <= 200 and max(walls) == cost.ONE_D_REFERENCE["cells_per_radius"]
+    for n, wall in walls.items():
+        if n >= 200:
+            estimated = cost.one_d_wall_time(8.3, n, 2.1e-3)
+            assert 1 / 1.5 < estimated / wall < 1.5, (n, estimated, wall)
