@@ -294,7 +294,7 @@ def wait(http, run_id: str, quiet: bool = False, poll_s: float = 0.5, data: Path
 
 
 def cmd_submit(args) -> int:
-    body = {"case": _case_body(args.case), "set": _overrides(args.set)}
+    body = {"case": _case_body(args.case), "set": _overrides(args.set) | _targets(args.accuracy)}
     headers = {"Idempotency-Key": args.idempotency_key} if args.idempotency_key else {}
     local = None if args.url else Path(args.data)
     if args.wait and local is not None:
@@ -504,6 +504,7 @@ def parser() -> argparse.ArgumentParser:
     q.add_argument("case")
     q.add_argument("--set", action="append", metavar="KEY.PATH=VALUE")
     q.add_argument("--wait", action="store_true", help="wait for the run to end")
+    accuracy_option(q)
     q.add_argument("--idempotency-key")
     q.add_argument("--quiet", action="store_true")
     job_options(q)

@@ -65,7 +65,7 @@ def test_estimate_and_dry_run(tmp_path, capsys, sph_compiled):
 
 
 def test_an_accuracy_target_picks_the_model_and_the_results_say_so(tmp_path, capsys):
-    """``--accuracy peak=5%``: the fits' committed band (-3.8 to +4.5 %) meets it and costs least;
+    """``--accuracy peak=5%``: the fits' committed band (-3.8 to +4.4 %) meets it and costs least;
     the run records the pick in its results' attributes. Too tight a target is refused, exit 2."""
     out = tmp_path / "picked"
     assert cli.main(["run", "shock-tnt-8.3kg", "--accuracy", "peak=5%", "--out", str(out), "--quiet"]) == 0

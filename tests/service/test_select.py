@@ -76,7 +76,7 @@ def test_the_cheapest_candidate_that_meets_the_band_is_picked():
 
 
 def test_a_shock_target_only_the_1d_tier_meets_picks_it_in_free_field_only():
-    """Peak within 2 %: the fits (-3.8 to +4.5 %) and the SPH (no better than -5.2 % at 200 per
+    """Peak within 2 %: the fits (-3.8 to +4.4 %) and the SPH (no better than -5.2 % at 200 per
     radius, extrapolated) miss it; the 1-D tier meets it between 200 and 400 cells per radius."""
     assert max(map(abs, accuracy.EMPIRICAL["peak_pressure"])) > 2.0
     chosen, record = _pick(**{"accuracy.peak_pressure": 0.02})
