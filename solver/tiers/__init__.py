@@ -5,7 +5,9 @@
   (``model = "empirical"``) over the shock and bubble fits of ``empirical``;
 * ``ode``: the ODE tier (``model = "ode"``) over the spherical-bubble equations of ``bubble_ode``;
 * ``spherical``: the 1-D tier (``model = "1d"``, one charge in free water) over the Lagrangian
-  Godunov scheme of ``lagrangian1d``;
+  Godunov scheme of ``lagrangian1d`` (its node solver in ``riemann1d``, its cells' geometry and
+  window in ``cells1d``, what it records of each state in ``probes1d``) and the scalars of a
+  shock history in ``shock_scalars``;
 * ``shock_factor``: the shock factors of naval practice, which every tier reports.
 
 The names below are re-exported for the code that imports them from the package.

@@ -16,9 +16,9 @@ Results (the groups of every tier, ``run``): a gauge at (r, z) reads the pressur
 distance sqrt(r^2 + (z - z_charge)^2) (``lagrangian1d``: linear between cell midpoints, NaN inside
 the products); the products are one bubble (volume, max and mass-weighted mean pressure, centroid
 at the charge, n_particles = N); diagnostics as the SPH's. The derived scalars per gauge
-(``shock_scalars``, root attribute ``shock``) come from the pressure of every step, not from the
-``output.gauge_dt`` samples (1 us sampling would clip a 0.13 ms decay's peak by 0.75 %); the run
-keeps one record row a step (9 + n_gauges floats) until it writes.
+(solver/tiers/shock_scalars.py, root attribute ``shock``) come from the pressure of every step,
+not from the ``output.gauge_dt`` samples (1 us sampling would clip a 0.13 ms decay's peak by
+0.75 %); the run keeps one record row a step (9 + n_gauges floats) until it writes.
 """
 
 from __future__ import annotations
@@ -33,11 +33,11 @@ from cases import CaseError
 from solver import eos
 from solver.build import materials
 from solver.sink import DIAGNOSTIC_VARIABLES, TIME_RTOL
-from solver.tiers.run import Peaks, ambient_pressure, sample_times, tier_layout, tier_summary
 from solver.tiers import lagrangian1d as lg
+from solver.tiers.run import Peaks, ambient_pressure, sample_times, tier_layout, tier_summary
+from solver.tiers.shock_scalars import gauge_scalars, shock_scalars  # noqa: F401  (shock_scalars re-exported)
 
 CELL_STEPS_PER_CALL = 4.0e6  # cell updates per kernel call (about a second): progress, should_stop
-IMPULSE_WINDOW = 5.0  # impulse from arrival over this many decay times (issue 11's reference)
 
 
 @dataclass(frozen=True)
@@ -143,62 +143,6 @@ def simulate(case, t_end=None, radius=math.inf, progress=None, should_stop=None,
             status, message = "dismissed", f"stopped on request at {where}"
             break
     return Result(scene, grid, np.concatenate(blocks), status, message)
-
-
-def shock_scalars(t: np.ndarray, excess: np.ndarray) -> dict:
-    """Peak, arrival, decay time and impulse of one gauge's excess-pressure history (issue 11's
-    definitions): peak = max, arrival = first time the pressure reaches half the peak, theta = time
-    from the peak until it first falls to peak/e, impulse = int p dt from arrival over 5 theta
-    (trapezoids, ends interpolated linearly). None where the history does not get there."""
-    out = {"peak_pressure": None, "peak_time": None, "arrival_time": None, "decay_time": None, "impulse": None}
-    ok = np.isfinite(excess)
-    if not ok.any() or np.max(excess[ok]) <= 0.0:
-        return out
-    t, p = t[ok], excess[ok]
-    k = int(np.argmax(p))
-    peak = p[k]
-    out.update(peak_pressure=float(peak), peak_time=float(t[k]))
-    out["arrival_time"] = t_a = _crossing(t, p, 0, 0.5 * peak, rising=True)
-    t_e = _crossing(t, p, k, peak / math.e, rising=False)
-    if t_e is None:
-        return out
-    out["decay_time"] = theta = t_e - t[k]
-    t_b = t_a + IMPULSE_WINDOW * theta
-    if t_b <= t[-1]:
-        inside = (t > t_a) & (t < t_b)
-        tt = np.concatenate([[t_a], t[inside], [t_b]])
-        pp = np.interp(tt, t, p)
-        out["impulse"] = float(np.sum(0.5 * (pp[1:] + pp[:-1]) * np.diff(tt)))
-    return out
-
-
-def _crossing(t, p, start, level, rising):
-    """First time at or after index ``start`` where p reaches ``level`` (from below if rising, from
-    above otherwise), linear between samples; None if it never does."""
-    hit = np.nonzero(p[start:] >= level if rising else p[start:] <= level)[0]
-    if hit.size == 0:
-        return None
-    i = start + int(hit[0])
-    if i == 0:
-        return float(t[0])
-    return float(t[i - 1] + (level - p[i - 1]) / (p[i] - p[i - 1]) * (t[i] - t[i - 1]))
-
-
-def gauge_scalars(case, result: Result) -> list[dict]:
-    """The root attribute ``shock``: per gauge its distance, R/R0 and ``shock_scalars``."""
-    out, excess = [], result.gauge_excess()
-    for j, g in enumerate(case.gauges):
-        R = float(result.scene.distances[j])
-        entry = {"gauge": g.name, "charge": 0, "distance": R, "charge_radius": result.scene.radius,
-                 "R_over_R0": R / result.scene.radius, **shock_scalars(result.t, excess[:, j]), "warnings": []}
-        if R < result.scene.radius:
-            entry["warnings"].append(f"gauge {g.name} lies inside the charge: no water, pressure NaN")
-        elif entry["decay_time"] is None:
-            entry["warnings"].append(f"gauge {g.name}: the run ends before the pressure falls from its peak to peak/e")
-        elif entry["impulse"] is None:
-            entry["warnings"].append(f"gauge {g.name}: the run ends before arrival + {IMPULSE_WINDOW:g} theta: no impulse")
-        out.append(entry)
-    return out
 
 
 @dataclass
