@@ -172,7 +172,7 @@ def estimate_lines(name: str, model: str, e: dict) -> list[str]:
 
     from service.select import text
 
-    picked = text(e["selection"]) if e.get("selection") else []
+    picked = text(e["selection"], notes=False) if e.get("selection") else []  # the band's own lines have them
     model = e["selection"]["model"] if picked else model
     size = f"{e['n_particles']:,} particles, " if e["n_particles"] else ""
     line = f"{name} ({model}): {size}{e['memory_bytes'] / 2**30:.3g} GiB, {e['values']:,.0f} result values"

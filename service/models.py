@@ -95,8 +95,10 @@ class Estimate(BaseModel):
     estimate: dict[str, Any] = Field(
         description="n_particles, memory_bytes, values, snapshots, steps (SPH), particle_steps_per_s (this "
                     "machine's throughput, measured by a timed probe; None, and wall_s with it, before the kernels are compiled on "
-                    "this machine), wall_s, and error: the expected error band "
-                    "of each measured quantity, % (low, high, how), with its source, scene and notes")
+                    "this machine), wall_s, error: the expected error band "
+                    "of each measured quantity, % (low, high, how), with its source, scene and notes, and for a case "
+                    "with an accuracy target selection: the model and resolution it picked, their band and cost, and "
+                    "why each other candidate lost (service/select.py)")
     warnings: list[str]
     refusals: list[FieldError] = Field(description="why POST /runs would refuse it as too large (none: it would queue)")
 

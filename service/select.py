@@ -226,7 +226,8 @@ def resolve(case):
         "band": {q: b["quantities"][q] for q in targets}, "band_source": b["source"], "notes": b["notes"],
         "cost_s": seconds,
         "reason": ("the only candidate" if len(meeting) == 1 else f"the cheapest of the {len(meeting)} candidates")
-                  + f" whose error band meets every target (estimated {seconds:.3g} s on one thread)",
+                  + f" whose error band meets every target (estimated {seconds:.3g} s on one thread)"
+                  + ("; its band was measured on another scene (notes)" if b["notes"] else ""),
         "rejected": rejected,
     }
     return chosen, record
@@ -242,11 +243,12 @@ def _refusal(targets: dict[str, float], best: dict[str, tuple[float, str]], reje
                        + "; ".join(f"{r['candidate']}: {r['reason']}" for r in rejected))]
 
 
-def text(record: dict) -> list[str]:
-    """A record in words, one line for the pick and one per rejected candidate (the CLI prints
-    these)."""
+def text(record: dict, notes: bool = True) -> list[str]:
+    """A record in words, one line for the pick, one per rejected candidate and (``notes``) one
+    per way the scene differs from the one its band was measured on (the CLI prints these)."""
     wanted = ", ".join(f"{q} +-{100.0 * t:g} %" for q, t in record["target"].items())
     band = ", ".join(f"{q} {_range(e)}" for q, e in record["band"].items())
     lines = [f"accuracy target {wanted}: picked {record['candidate']} ({band}; {record['band_source']}), "
              f"{record['reason']}"]
-    return lines + [f"  not {r['candidate']}: {r['reason']}" for r in record["rejected"]]
+    lines += [f"  not {r['candidate']}: {r['reason']}" for r in record["rejected"]]
+    return lines + ([f"  band note: {n}" for n in record["notes"]] if notes else [])
