@@ -39,7 +39,8 @@ BYTES_PER_PARTICLE = 1500  # peak memory per fluid particle, RK4 (benchmarks/thr
 
 def estimate(case) -> dict[str, int]:
     """Particle count and memory of an SPH run, without building it (service limits)."""
-    from solver.build import extents, spacing
+    from solver.build import spacing
+    from solver.domain import extents
 
     dx = spacing(case)
     r_max, z_min, z_max, *_ = extents(case, dx)

@@ -1,4 +1,4 @@
-"""The auto domain (solver.auto_domain) sizes itself by how far a wave can run before
+"""The auto domain (solver.domain.auto_domain) sizes itself by how far a wave can run before
 t_end; for a charge that bound is the empirical front radius times FRONT_MARGIN, checked here
 against the 1-D tier's shock front (Hopkinson scaling makes one charge mass enough)."""
 
@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import cases
-from solver.build import FRONT_MARGIN, auto_domain, spacing
+from solver.build import spacing
+from solver.domain import FRONT_MARGIN, auto_domain
 from solver.tiers import empirical, spherical
 from solver.tiers import lagrangian1d as lg
 
