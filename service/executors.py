@@ -19,7 +19,6 @@ import os
 import threading
 import time
 import traceback
-from typing import Protocol
 
 from service import lifetime, worker
 from service.jobs import JobTable
@@ -27,12 +26,6 @@ from service.runner import Eta, Outcome, execute_job
 from service.settings import Settings
 
 log = logging.getLogger("axisph.executor")
-
-
-class Executor(Protocol):
-    def start(self) -> None: ...
-
-    def stop(self) -> None: ...
 
 
 class LocalExecutor:

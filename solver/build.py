@@ -179,7 +179,6 @@ def build(case) -> Model:
                 "sigma_max": SPONGE_STRENGTH * c_water / width if width > 0 else 0.0},
         gravity=gravity,
         p_ref=p_ref,
-        depth=env.depth,
         gauges={"name": [g.name for g in case.gauges], "r": np.array([g.r for g in case.gauges], float), "z": gz.astype(float)},
         bubble_names=names,
         info=info,

@@ -30,7 +30,6 @@ import numpy as np
 from numba import njit
 
 MIE_GRUNEISEN, JWL, TAIT, POLYTROPIC = 0, 1, 2, 3
-GAS_KINDS = (JWL, POLYTROPIC)
 LIQUID, BUBBLE_GAS, PRODUCTS = 0, 1, 2  # phase flags (solver/rates.py: phases differ in their grad p)
 NPAR = 8
 
@@ -38,7 +37,6 @@ WATER_MG = np.array([1000.0, 1480.0, 2.56, -1.986, 0.2268, 0.4934, 0.0, 0.0])
 TNT_JWL = np.array([1630.0, 371.2e9, 3.231e9, 4.15, 0.95, 0.30, 0.0, 0.0])
 TNT_E0 = 4.29e6  # J/kg, detonation energy per unit mass (E0 = 7.0 GJ/m^3 at 1630 kg/m^3)
 TAIT_GAMMA = 7.15
-POLY_GAMMA = 1.25
 
 
 def charge_radius(mass, density: float = TNT_JWL[0]):

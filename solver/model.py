@@ -93,7 +93,6 @@ class Model:
     sponge: dict  # {"width": m, "walls": [...], "sigma_max": 1/s}
     gravity: float  # g in m/s^2 along -z (0 when the scene has no gravity)
     p_ref: float  # ambient pressure at z = 0 (p_atm + rho g depth)
-    depth: float
     gauges: dict  # {"name": [...], "r": array, "z": array}
     bubble_names: list[str]
     t: float = 0.0
