@@ -140,3 +140,16 @@ def test_over_http_the_pick_is_estimated_refused_or_run_into_the_results_attribu
     attrs = store.open_run(settings.run_dir(job["id"])).attrs
     assert attrs["selection"]["model"] == "empirical" and "cheapest" in attrs["selection"]["reason"]
     assert attrs["model"] == "empirical" and metadata["selection"]["model"] == "empirical"
+
+
+def test_a_real_server_runs_a_target_and_its_downloads_name_the_pick(shared_server):
+    """``axisph serve`` with its estimator helper and worker processes: the worker picks again,
+    as the submission did, and the CSV's provenance lines carry the pick."""
+    client = shared_server.client
+    job = client.post("/runs", json={"case": "shock-tnt-8.3kg", "set": {"accuracy.peak_pressure": 0.05}}).json()
+    assert job["model"] == "auto" and job["estimate"]["selection"]["model"] == "empirical"
+    assert shared_server.wait(job["id"])["status"] == "successful"
+    assert client.get(f"/runs/{job['id']}/gauges").json()["metadata"]["selection"]["model"] == "empirical"
+    line = next(x for x in client.get(f"/runs/{job['id']}/gauges", params={"format": "csv"}).text.splitlines()
+                if x.startswith("# selection:"))
+    assert '"model":"empirical"' in line
