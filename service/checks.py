@@ -137,10 +137,10 @@ def assess(case_json: dict, max_particles: int) -> dict:
     None)."""
     import solver
     from solver import accuracy, cost
-    from solver.build import charge_radius, spacing
+    from solver.build import spacing
+    from solver.eos import charge_radius
 
     from service.runner import build
-
     from service.select import resolve
 
     case, selection = resolve(cases.load_dict(case_json))
