@@ -23,11 +23,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from cases import case_hash
 from solver import probes
 from solver.build import build
 from solver.model import Model, Particles
-from solver.sink import BUBBLE_VARIABLES, DIAGNOSTIC_VARIABLES, GAUGE_VARIABLES, TIME_RTOL, jsonable
+from solver.sink import BUBBLE_VARIABLES, DIAGNOSTIC_VARIABLES, GAUGE_VARIABLES, TIME_RTOL, jsonable, run_layout
 from solver.step import SolverError, Stepper
 from solver.tiers.shock_factor import shock_factors
 
@@ -183,18 +182,10 @@ class _Recorder:
 def layout(model: Model) -> dict[str, Any]:
     """What the sink needs to lay out the run's results (solver/sink.py)."""
     case = model.case
-    return {
-        "case": case.model_dump(mode="json"),
-        "case_hash": case_hash(case),
-        "solver_version": VERSION,
-        "model": case.model,
-        "gauges": [{"name": g.name, "r": g.r, "z": g.z} for g in case.gauges],
-        "bubbles": list(model.bubble_names),
-        "variables": {"gauges": GAUGE_VARIABLES, "bubbles": BUBBLE_VARIABLES, "diagnostics": DIAGNOSTIC_VARIABLES},
-        "attrs": {"build": jsonable(model.info), "shock_factors": jsonable(shock_factors(case))},
-        "resume": model.resumed,
-        "resume_time": model.t if model.resumed else None,
-    }
+    variables = {"gauges": GAUGE_VARIABLES, "bubbles": BUBBLE_VARIABLES, "diagnostics": DIAGNOSTIC_VARIABLES}
+    attrs = {"build": jsonable(model.info), "shock_factors": jsonable(shock_factors(case))}
+    return run_layout(case, VERSION, list(model.bubble_names), variables, attrs, model.resumed) | {
+        "resume_time": model.t if model.resumed else None}
 
 
 def run_sph(model: Model, sink, progress: Callable | None = None, should_stop: Callable | None = None) -> dict:

@@ -18,6 +18,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from cases import case_hash
+
 # Relative round-off allowed when a run's time is compared with a point of its output grid
 # (k gauge_dt, k diagnostics_dt, a snapshot time, t_end): a sum of steps misses one by a few ulps.
 TIME_RTOL = 1e-12
@@ -43,6 +45,24 @@ DIAGNOSTIC_VARIABLES = {
     "n_l_fallback": ("1", "particles whose renormalisation matrix fell back to identity, this step"),
     "step": ("1", "step number"),
 }
+
+
+def run_layout(case, solver_version: str, bubbles: list[str], variables: dict, attrs: dict,
+               resume: bool = False) -> dict:
+    """The layout that ``Sink.start`` takes (below) for a run of ``case``, by the SPH model or a
+    fast tier: the case and its hash, the versions and gauges, the ``bubbles`` columns, the
+    ``variables`` of each group written, the extra root ``attrs``."""
+    return {
+        "case": case.model_dump(mode="json"),
+        "case_hash": case_hash(case),
+        "solver_version": solver_version,
+        "model": case.model,
+        "gauges": [{"name": g.name, "r": g.r, "z": g.z} for g in case.gauges],
+        "bubbles": bubbles,
+        "variables": variables,
+        "attrs": attrs,
+        "resume": resume,
+    }
 
 
 def jsonable(value):

@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from cases import CaseError, case_hash
+from cases import CaseError
 from solver.eos import charge_radius
-from solver.sink import BUBBLE_VARIABLES, TIME_RTOL
+from solver.sink import BUBBLE_VARIABLES, TIME_RTOL, run_layout
 from solver.tiers import empirical
 from solver.tiers.shock_factor import charge_distances, shock_factors
 
@@ -76,20 +76,8 @@ def tier_layout(case, attrs: dict, gauge_note: str, bubbles: list[str]) -> dict:
     gauge pressure is, ``bubbles`` names the bubble columns."""
     import solver
 
-    return {
-        "case": case.model_dump(mode="json"),
-        "case_hash": case_hash(case),
-        "solver_version": solver.__version__,
-        "model": case.model,
-        "gauges": [{"name": g.name, "r": g.r, "z": g.z} for g in case.gauges],
-        "bubbles": bubbles,
-        "variables": {
-            "gauges": {"pressure": ("Pa", f"absolute pressure, {gauge_note}")},
-            "bubbles": BUBBLE_VARIABLES,
-        },
-        "attrs": attrs,
-        "resume": False,
-    }
+    variables = {"gauges": {"pressure": ("Pa", f"absolute pressure, {gauge_note}")}, "bubbles": BUBBLE_VARIABLES}
+    return run_layout(case, solver.__version__, bubbles, variables, attrs)
 
 
 class Peaks:
