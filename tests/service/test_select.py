@@ -31,6 +31,14 @@ def _worst(band: dict, q: str) -> float:
     return max(abs(e["low"]), abs(e["high"]))
 
 
+def test_the_targets_are_the_error_model_s_quantities():
+    from cases.schema import BUBBLE_TARGETS, SHOCK_TARGETS, Accuracy
+
+    assert list(Accuracy.model_fields) == [*SHOCK_TARGETS, *BUBBLE_TARGETS]
+    assert set(SHOCK_TARGETS) == set(accuracy.LADDERS["sph-shock"].levels[5])
+    assert set(BUBBLE_TARGETS) == set(next(iter(accuracy.LADDERS["sph-bubble"].levels.values())))
+
+
 def test_a_target_is_validated_naming_the_field_and_its_range():
     def errors(overrides, name="shock-tnt-8.3kg"):
         with pytest.raises(cases.CaseError) as exc:
