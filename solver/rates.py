@@ -78,8 +78,11 @@ FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 L00, L01, L10, L11, DRR, DRZ, URR, URZ, UZR, UZZ, DIST, PGR, PGZ = range(13)
 NGRAD = 13
 # Interface continuation (bubble scenes): a particle's distance to the interface is floored at
-# DIST_FLOOR of its own size sqrt(V) (a particle on the interface would divide by ~0).
+# DIST_FLOOR of its own size sqrt(V) (a particle on the interface would divide by ~0) and at
+# DIST_FLOOR_H h: theta (p* - p_i) / |x_ij| is a pressure gradient over the distance d_i, whose
+# acoustic time ~ sqrt(d_i |x_ij|) / c must not fall below the step's ~ h / c (docs/method.md §3).
 DIST_FLOOR = 0.25
+DIST_FLOOR_H = 0.125
 # Dissipation schemes (numerics.viscosity) and reconstruction limiters (numerics.limiter).
 DELTA, MONAGHAN, RIEMANN = 0, 1, 2
 LIM_NONE, LIM_MINMOD, LIM_VAN_ALBADA, LIM_FIRST_ORDER = 0, 1, 2, 3
@@ -258,7 +261,7 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm):
                     # bubble interface: both states reconstructed to the interface point with
                     # their one-sided gradients, the continuation through it (module docstring)
                     band = True
-                    theta = 1.0 + g[DIST, j] / max(g[DIST, i], DIST_FLOOR * np.sqrt(va[i]))
+                    theta = 1.0 + g[DIST, j] / max(g[DIST, i], DIST_FLOOR * np.sqrt(va[i]), DIST_FLOOR_H * h)
                     a = rij / theta
                     b = rij - a
                     uix = vx[i] + a * (urr[i] * ex + urz[i] * ez)
