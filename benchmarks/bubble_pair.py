@@ -11,7 +11,7 @@ is stopped through ``should_stop`` after ``--wall-budget`` wall seconds; a run t
 ``solver.SolverError`` keeps what it recorded and the report says where it stopped), by default in
 the far-field sphere (domain.shape = "sphere", solver/farfield.py: the superposed monopoles of both
 bubbles' volume histories) of radius d/2 + 4 R_max around the pair's centroid, d the centres'
-distance (``--sphere 0``: the case's own box with its far-field sponge). Each run is kept in
+distance (``--sphere 0``: the case's own domain, which is the same sphere). Each run is kept in
 benchmarks/results/bubble_pair/KEY.pkl, so that the two cases can run as two processes; then (and
 with ``report``) the report over the saved runs is written to ``--out``: bubble_pair_shapes.png
 (gas particles mirrored to -r, coloured by gas pressure, one row a case: early expansion, the
@@ -457,7 +457,7 @@ def main(argv=None) -> int:
     ap.add_argument("--wall-budget", type=float, default=7200.0, help="wall seconds per run")
     ap.add_argument("--snap-dt", type=float, default=1.0e-5, help="interval of the measured snapshots, s")
     ap.add_argument("--sphere", type=float, default=4.0,
-                    help="far-field sphere this many R_max beyond each bubble centre; 0: the case's own box")
+                    help="far-field sphere this many R_max beyond each bubble centre; 0: the case's own domain")
     ap.add_argument("--case", action="append", choices=list(CASES), help="run only these (default both)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="override a case field")
     ap.add_argument("--out", type=Path, default=HERE, help="folder of the outputs")

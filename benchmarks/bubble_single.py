@@ -24,8 +24,8 @@ gets) and at the run's own water sound speed (the model-consistent reference: wh
 asked to reproduce). Keller-Miksis's gas pressure peak is p_g0 (R0 / R_min)^(3 gamma); its gauge
 pressure is the far field of its own volume history at the gauge (farfield.field: the
 incompressible near field plus the outgoing wave at the retarded time), the formula the
-spherical boundary imposes. Rows labelled -w20us were run with the boundary's earlier 20 us fit
-window (farfield.BOUNDARY_WINDOW, now 100 us), and are kept for the comparison.
+spherical boundary imposes. Rows labelled -aX run with numerics.alpha = X (ALPHAS: the viscosity
+ladder), the others with the library case's alpha.
 
 Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--set key.path=value ...]
 and .venv/bin/python benchmarks/bubble_single.py report. ``run`` runs the labels of ``runs()``
@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 import cases
+import provenance
 import solver
 from solver import farfield, probes
 from solver.sink import MemorySink
@@ -57,13 +58,16 @@ from solver.tiers import scene_of_model
 from solver.tiers.bubble_ode import solve
 
 HERE = Path(__file__).parent
-OUT = HERE / "results" / "bubble_single"
+OUT = HERE / "data" / "bubble_single"  # committed: docs/validation.md is made from it
 T_END = 3.4e-3  # past the Keller-Miksis first collapse (3.03-3.08 ms) and into the rebound
 WALL_BUDGET = 3600.0
 R_MAX = 0.015  # m, the bubble's maximum radius (Keller-Miksis 14.99 mm), unit of the distances
 GAUGE_R = 2.0 * R_MAX
 C_PHYSICAL = 1480.0
 DX = 1.0e-3
+# numerics.alpha ladder per water (the delta-SPH viscosity Pi, nu ~ alpha h c / 8: the physical
+# c = 1480 m/s makes the water 2.6 x as viscous as the artificial 566 m/s at the same alpha)
+ALPHAS = {"tait": (0.02, 0.0077, 0.004), "mg": (0.0077, 0.005)}
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)
@@ -78,6 +82,10 @@ def runs() -> dict[str, dict]:
                 out[f"{treat}-{dist}-{water}"] = {"dx": DX, "treatment": treat, "distance": dist, "water": water}
     for dx in (0.8e-3, 0.6e-3):  # the resolution ladder of the sphere at 4 R_max
         out[f"sphere-4-tait-{dx * 1e3:.1f}mm"] = {"dx": dx, "treatment": "sphere", "distance": 4, "water": "tait"}
+    for water, alphas in ALPHAS.items():  # the viscosity ladder, alpha c the kinematic scale of Pi
+        for alpha in alphas:
+            out[f"sphere-4-{water}-a{alpha:g}"] = {"dx": DX, "treatment": "sphere", "distance": 4, "water": water,
+                                                   "alpha": alpha}
     return out
 
 
@@ -86,9 +94,11 @@ def overrides(spec: dict) -> dict:
     over = {"resolution.dx": spec["dx"], "resolution.h_factor": 2.0, "environment.gravity": False, "time.t_end": T_END,
             "domain.mirror_z": 0.0, "gauges": [{"name": "2Rmax", "r": GAUGE_R, "z": 0.0}], "output.gauge_dt": 5.0e-6,
             "water.eos": "tait" if spec["water"] == "tait" else "mie-gruneisen"}
+    if spec.get("alpha") is not None:
+        over["numerics.alpha"] = spec["alpha"]
     if spec["treatment"] == "sphere":
         return over | {"domain.shape": "sphere", "domain.radius": d}
-    return over | {"domain.r_max": d, "domain.z_min": 0.0, "domain.z_max": d, "domain.walls": ["outer", "top"],
+    return over | {"domain.shape": "box", "domain.r_max": d, "domain.z_min": 0.0, "domain.z_max": d, "domain.walls": ["outer", "top"],
                    "domain.sponge": 0.012, "domain.sponge_velocity": False,
                    "domain.sponge_far_field": spec["treatment"] == "sponge-far"}
 
@@ -158,7 +168,7 @@ def run(label: str, spec: dict, extra: dict) -> dict:
     _, pmax = sink.series("bubbles", "pressure_max")
     tg, pg = sink.series("gauges", "pressure")
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
-    return {"label": label, **spec, "c": c_model, "n0": model.info["n_fluid"], "n": model.parts.n, "steps": model.step,
+    return {"label": label, **spec, "alpha": case.numerics.alpha, "ran": provenance.record(), "c": c_model, "n0": model.info["n_fluid"], "n": model.parts.n, "steps": model.step,
             "t_reached": model.t, "wall": wall, "status": status, "split": model.counters["n_split"],
             "merge": model.counters["n_merge"], "sph": measure(t, R, pmax[:, -1], tg, pg[:, 0]), "refs": refs,
             "series": {"t": t, "R": R, "pmax": pmax[:, -1], "tg": tg, "pg": pg[:, 0]}}
@@ -172,7 +182,7 @@ QUANTITIES = (("R_max", "R_max", 1e3, "mm"), ("t_max", "t(R_max)", 1e3, "ms"), (
 def block(res: dict) -> list[str]:
     s = res["sph"]
     L = [f"[{res['label']}] dx = {res['dx'] * 1e3:.2f} mm, {res['treatment']} at {res['distance']} R_max, water "
-         f"{res['water']} (c = {res['c']:.0f} m/s): {res['n0']} particles at start, {res['n']} at the end, "
+         f"{res['water']} (c = {res['c']:.0f} m/s), alpha {res['alpha']:g}: {res['n0']} particles at start, {res['n']} at the end, "
          f"{res['steps']} steps to {res['t_reached'] * 1e3:.3f} ms, wall {res['wall']:.0f} s; splits {res['split']}, "
          f"merges {res['merge']}; {res['status']}"]
     for key, name, scale, unit in QUANTITIES:
@@ -211,8 +221,8 @@ def report() -> None:
     order = [k for k in runs() if k in metas] + sorted(k for k in metas if k not in runs())
     head = (f"{'run':>20} {'N':>6} {'wall s':>7} | " + " | ".join(f"{name:>16}" for _, name, _, _ in QUANTITIES))
     L = ["Errors against Keller-Miksis of the same initial state at c = 1480 m/s (physical water), and in brackets at "
-         "the run's own c (model-consistent); dx = 1 mm unless the label says; -w20us: the sphere with the earlier "
-         "20 us fit window of its boundary's V'' (farfield.BOUNDARY_WINDOW, now 100 us)", head]
+         "the run's own c (model-consistent); dx = 1 mm unless the label says; -aX: numerics.alpha = X, else the "
+         "library case's", head]
     for k in order:
         m = metas[k]
         cells = []
@@ -226,7 +236,8 @@ def report() -> None:
     (HERE / "bubble_single.txt").write_text("\n".join(L) + "\n" + "\n" + __doc__)
     fig, axes = plt.subplots(2, 2, figsize=(13, 9))
     panels = {"far-field treatment (dx 1 mm, Tait water)": [k for k in order if k.endswith("-tait")],
-              "water (sphere 4 R_max, dx 1 mm)": ["sphere-4-tait", "sphere-4-mg", "sphere-4-mg-w20us"],
+              "water and viscosity (sphere 4 R_max, dx 1 mm)": [k for k in order if k.startswith(("sphere-4-mg",
+                                                                                                   "sphere-4-tait-a"))],
               "resolution (sphere 4 R_max, Tait water)": ["sphere-4-tait"] + [k for k in order if k.endswith("mm")]}
     for ax, (title, labels) in zip(axes.flat, panels.items()):
         for k in (k for k in labels if k in metas):
@@ -238,7 +249,7 @@ def report() -> None:
         ax.set(title=title, xlabel="t (ms)", ylabel="equivalent radius (mm)")
         ax.legend(fontsize=7)
     ax = axes[1, 1]
-    for k in (k for k in ("sphere-4-tait-w20us", "sphere-4-tait", "sphere-4-mg", "sphere-4-mg-w20us") if k in metas):
+    for k in (k for k in ("sphere-4-tait", "sphere-4-tait-0.8mm", "sphere-4-mg", "sphere-4-mg-a0.005") if k in metas):
         d = np.load(OUT / f"{k}.npz")
         line, = ax.plot(d["tg"] * 1e3, d["pg"] / 1e6, lw=1.0, label=k)
         ax.plot(d["km_model_t"] * 1e3, metas[k]["refs"]["model"]["gauge"] / 1e6, "--", lw=0.7, color=line.get_color())

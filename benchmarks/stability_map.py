@@ -52,6 +52,7 @@ def bubble(ratio=44.3, density=10.0, gamma=1.25, dx=1.0e-3, **overrides) -> tupl
     coarse (dx 1 mm), for 0.1 ms in a 6 cm box (sponge 6 mm), its gauge at 2 cm."""
     return "bubble-single", {"bubbles.0.pressure": ratio * 111_135.0, "bubbles.0.density": density,
                              "bubbles.0.gamma": gamma, "resolution.dx": dx, "time.t_end": 1.0e-4,
+                             "domain.shape": "box", "domain.sponge_velocity": False, "domain.sponge_far_field": True,
                              "domain.r_max": 0.03, "domain.z_min": -0.03, "domain.z_max": 0.03, "domain.sponge": 0.006,
                              "gauges.0.r": 0.02, "output.gauge_dt": 1e-6, **overrides}
 

@@ -24,7 +24,8 @@ from cases.schema import Case
 LIBRARY = Path(__file__).parent / "library"
 # Alternatives of which a case gives one: overriding one drops the others, so that
 # ``--set resolution.dx=0.01`` works on a case that gives particles_per_radius, and an accuracy
-# target (``accuracy.<quantity>``) on a case that gives a model and spacing (and back).
+# target (``accuracy.<quantity>``) on a case that gives a model and spacing (and back), and
+# ``--set domain.shape=box`` on a far-field sphere case.
 PICKED = ("model", "resolution.dx", "resolution.particles_per_radius", "initial.remap")
 ALTERNATIVES = {
     "resolution.dx": ("resolution.particles_per_radius", "accuracy"),
@@ -32,6 +33,7 @@ ALTERNATIVES = {
     "model": ("accuracy",),
     "initial.remap": ("accuracy",),
     "accuracy": PICKED,
+    "domain.shape=box": ("domain.radius",),  # keyed "path=value": dropped when the box is chosen
 }
 
 
@@ -71,7 +73,10 @@ def apply_overrides(data: dict, overrides: dict[str, Any] | None) -> dict:
     for path, value in (overrides or {}).items():
         if isinstance(value, str):
             value = _parse_scalar(value)
-        for other in ALTERNATIVES.get("accuracy" if path in targets else path, ()):
+        name = "accuracy" if path in targets else path
+        for other in ALTERNATIVES.get(name, ()) + ALTERNATIVES.get(f"{name}={value}", ()):
+            if other in (overrides or {}):
+                continue  # set in the same request: that value stands
             *sections, key = other.split(".")
             node = out
             for section in sections:

@@ -85,7 +85,16 @@ class Domain(_Strict):
             raise ValueError("domain.radius is given exactly when domain.shape = 'sphere'")
         if self.shape == "sphere" and self.size == "auto":
             raise ValueError("domain.shape = 'sphere' takes its extent from domain.radius, not domain.size = 'auto'")
+        # a box field set to other than its default on a sphere (a dumped case carries the defaults)
+        box_only = sorted(f for f in BOX_FIELDS
+                          if getattr(self, f) != type(self).model_fields[f].get_default(call_default_factory=True))
+        if self.shape == "sphere" and box_only:
+            raise ValueError(f"domain.{', domain.'.join(box_only)}: box fields, not used by domain.shape = 'sphere' "
+                             "(set domain.shape = 'box' for a box)")
         return self
+
+
+BOX_FIELDS = {"r_max", "z_min", "z_max", "walls", "sponge", "sponge_velocity", "sponge_far_field"}
 
 
 SPH_MAX_PER_RADIUS = 200.0  # a 2-D lattice beyond this is out of reach of any machine this runs on

@@ -21,9 +21,11 @@ DX = 1.5e-3
 
 
 def pair_model():
-    """bubble-pair-g1.66 at dx = 1.5 mm in a 6 cm box (about 3000 particles)."""
+    """bubble-pair-g1.66 at dx = 1.5 mm in a 6 cm box with a pressure-release far-field sponge
+    (about 3000 particles)."""
     return build(cases.load("bubble-pair-g1.66", {
-        "resolution.dx": DX, "domain.r_max": 0.03, "domain.z_min": -0.03, "domain.z_max": 0.03,
+        "resolution.dx": DX, "domain.shape": "box", "domain.sponge_velocity": False, "domain.sponge_far_field": True,
+        "domain.r_max": 0.03, "domain.z_min": -0.03, "domain.z_max": 0.03,
         "domain.sponge": 0.006, "gauges.0.r": 0.02, "time.t_end": 1e-6, "output.gauge_dt": 1e-7}))
 
 
@@ -142,3 +144,24 @@ def test_single_bubble_cycle_meets_the_far_field_goals():
     e = m["err"]
     assert (abs(e["R_max"]) < 0.02 and abs(e["t_max"]) < 0.02 and abs(e["t_min"]) < 0.02
             and abs(e["R_min"]) < 0.10 and abs(m["p_gas"]) < 0.20), m
+
+
+@pytest.mark.slow
+def test_pair_runs_through_contact_and_the_first_collapse():
+    """bubble-pair-g1.66 as the library ships it (dx 1 mm, far-field sphere): the water sheet
+    between the bubbles thins to contact in the collapse (benchmarks/bubble_pair.txt, finding (b)),
+    where its particles, carried out from the axis, shrink to a fraction of dx^2 (the interface
+    distance's h floor, docs/method.md §3). The run goes through it to a recorded rebound of the
+    pair's total volume, rows finite, mass to round-off. No accuracy bound: the coupled ODE of two
+    spherical bubbles is no converged reference for a pair that merges (slow, ~9 minutes)."""
+    case = cases.load("bubble-pair-g1.66", {"time.t_end": 3.6e-3, "output.gauge_dt": 5e-6})
+    model = build(case)
+    mass0 = model.parts.m.sum()
+    sink = MemorySink()
+    out = run(model, sink)
+    t, vol = sink.series("bubbles", "volume")
+    R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
+    cyc = probes.first_cycle(t, R)
+    assert out["status"] == "successful" and np.all(np.isfinite(vol)), out
+    assert abs(model.parts.m.sum() / mass0 - 1.0) < 1e-12
+    assert np.isfinite(cyc["t_min"]) and cyc["t_min"] < t[-1], cyc

@@ -85,7 +85,9 @@ def test_field_of_two_bubbles_is_the_superposition_of_their_monopoles():
 def test_sphere_case_is_validated():
     base = {"domain.shape": "sphere", "environment.gravity": False}
     with pytest.raises(cases.CaseError, match="domain.radius"):
-        cases.load("bubble-single", base)
+        cases.load("bubble-single", {**base, "domain.radius": None})
+    with pytest.raises(cases.CaseError, match="domain.r_max"):
+        cases.load("bubble-single", {**base, "domain.r_max": 0.1})
     with pytest.raises(cases.CaseError, match="gauges.0"):
         cases.load("bubble-single", {**base, "domain.radius": 0.02})
     with pytest.raises(cases.CaseError, match="bubbles.0"):

@@ -82,7 +82,7 @@ def test_far_field_sponge_amplitude_is_the_volume_curvature_and_filters_acoustic
 
 def test_far_field_sponge_needs_a_pressure_release_sponge():
     with pytest.raises(cases.CaseError, match="sponge_far_field"):
-        cases.load("bubble-single", {"domain.sponge_velocity": True, "domain.sponge_far_field": True})
+        cases.load("bubble-single", {"domain.shape": "box", "domain.sponge_velocity": True, "domain.sponge_far_field": True})
 
 
 def test_sponge_relaxes_to_the_far_field_target():

@@ -9,6 +9,11 @@ import solver
 
 from solver_setup import water_model
 
+# The box of the bubble cases before they moved to the far-field sphere: walls all round, a 15 mm
+# pressure-release sponge relaxing towards the far field.
+BUBBLE_BOX = {"domain.shape": "box", "domain.sponge": 0.015, "domain.sponge_velocity": False,
+              "domain.sponge_far_field": True}
+
 TINY_SHOCK = {"resolution.particles_per_radius": 3, "domain.size": "auto", "time.t_end": 1.0e-4,
               "gauges.0.r": 0.5}
 
@@ -18,7 +23,7 @@ def test_hydrostatic_column_stays_at_rest():
     hydrostatic state p = p_ref - rho g z over 20 acoustic times H/c0: the mean pressure error is
     below 1 % of the hydrostatic head rho g H and velocities stay below 1 % of sqrt(g H)."""
     H = 0.5
-    model = water_model({"domain.r_max": 0.2, "domain.z_min": -H, "domain.z_max": 0.0, "resolution.dx": 0.02,
+    model = water_model({**BUBBLE_BOX, "domain.r_max": 0.2, "domain.z_min": -H, "domain.z_max": 0.0, "resolution.dx": 0.02,
                          "water.tait_c0": 30.0, "time.t_end": 20 * H / 30.0, "gauges.0.r": 0.1,
                          "gauges.0.z": -0.25, "output.gauge_dt": 1e-3, "bubbles.0.radius": 0.05,
                          "bubbles.0.z": -0.25}, base="bubble-single")
@@ -37,7 +42,7 @@ def test_noise_on_the_lattice_at_ambient_pressure_does_not_grow():
     random velocities of 1e-5 m/s do not grow over 0.1 s (3 acoustic times of the 0.5 m column).
     With the absolute pressure in the L2 gradient sum the lattice was shear-unstable (largest
     eigenvalue of the right-hand side +115 /s, see solver/rates.py) and they grew 415-fold."""
-    model = water_model({"domain.r_max": 0.2, "domain.z_min": -0.5, "domain.z_max": 0.0, "resolution.dx": 0.02,
+    model = water_model({**BUBBLE_BOX, "domain.r_max": 0.2, "domain.z_min": -0.5, "domain.z_max": 0.0, "resolution.dx": 0.02,
                          "water.tait_c0": 30.0, "time.t_end": 0.1, "environment.gravity": False,
                          "gauges.0.r": 0.1, "gauges.0.z": -0.25, "output.gauge_dt": 1e-2,
                          "bubbles.0.radius": 0.05, "bubbles.0.z": -0.25}, base="bubble-single")

@@ -19,8 +19,10 @@ DX = 1.0e-3
 
 
 def small_model(radius=3.06e-3, **overrides):
-    """bubble-single at dx = 1 mm in a 2 cm box: ~800 particles, ~15-40 of them gas."""
-    ov = {"resolution.dx": DX, "domain.r_max": 0.02, "domain.z_min": -0.02, "domain.z_max": 0.02,
+    """bubble-single at dx = 1 mm in a 2 cm box with a pressure-release far-field sponge: ~800
+    particles, ~15-40 of them gas."""
+    ov = {"resolution.dx": DX, "domain.shape": "box", "domain.sponge_velocity": False, "domain.sponge_far_field": True,
+          "domain.r_max": 0.02, "domain.z_min": -0.02, "domain.z_max": 0.02,
           "domain.sponge": 0.005, "bubbles.0.radius": radius, "time.t_end": 1e-4, "gauges.0.r": 0.01}
     ov.update(overrides)
     model = build(cases.load("bubble-single", ov))
