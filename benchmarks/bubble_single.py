@@ -67,7 +67,7 @@ C_PHYSICAL = 1480.0
 DX = 1.0e-3
 # numerics.alpha ladder per water (the delta-SPH viscosity Pi, nu ~ alpha h c / 8: the physical
 # c = 1480 m/s makes the water 2.6 x as viscous as the artificial 566 m/s at the same alpha)
-ALPHAS = {"tait": (0.02, 0.0077, 0.004), "mg": (0.0077, 0.005)}
+ALPHAS = {"tait": (0.0077, 0.004), "mg": (0.005,)}
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)

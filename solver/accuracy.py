@@ -14,9 +14,11 @@ reference over reference). A band is the range over the measured gauges at that 
   (benchmarks/spherical_reference.txt and shock_convergence.txt's extrapolated peaks).
 * Empirical tier: the Zamyshlyaev-Yakovlev peak against the same converged 1-D peak at those
   distances (shock_convergence.txt).
-* SPH bubble: tests/solver/test_bubble.py's cycle (bubble-single, dx 1 mm = R0/3.06, h = 2 dx,
-  far-field sphere of 4 R_max, no gravity) against Keller-Miksis of the same initial state and
-  sound speed: t(R_max), R_max, the first collapse time, R_min.
+* SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait rows (bubble-single at dx 1 mm and
+  0.8 mm = R0/3.06 and R0/3.83, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water at
+  its artificial sound speed) against Keller-Miksis of the same initial state in physical water
+  (c = 1480 m/s; issue 12: the reported error is against physical water, which the artificial c
+  costs most of): t(R_max), R_max, the first collapse time, R_min.
 
 By geometric (Hopkinson) similarity the inviscid equations give the same solution at the same
 particles per charge radius and scaled distance r/R0, so a shock band carries over to another
@@ -90,13 +92,16 @@ LADDERS = {
         n: {"peak_pressure": tuple(sorted((100.0 * (a / 132.13 - 1.0), 100.0 * (b / 50.84 - 1.0))))}
         for n, a, b in ((25, 116.761, 44.401), (50, 123.291, 47.040), (100, 127.103, 48.640), (200, 129.328, 49.577),
                         (400, 130.567, 50.114), (800, 131.288, 50.412), (1600, 131.668, 50.580))}),
-    # tests/solver/test_bubble.py, test_single_bubble_cycle_in_the_far_field_sphere (README)
-    "sph-bubble": Ladder("tests/solver/test_bubble.py (cycle at dx 1 mm)",
+    # benchmarks/bubble_single.txt, sphere-4-tait and sphere-4-tait-0.8mm, the KM c=1480 columns
+    "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait, sphere-4-tait-0.8mm)",
                          "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
-                         "sphere of 4 R_max, h = 2 dx, against Keller-Miksis of the same initial state and sound speed",
+                         "sphere of 4 R_max, h = 2 dx, Tait water at its artificial c, against Keller-Miksis of the "
+                         "same initial state at c = 1480 m/s",
                          "particles per bubble radius", {
-        3.06: {"max_radius_time": (-2.5, -2.5), "max_radius": (-2.3, -2.3), "collapse_time": (-2.0, -2.0),
-               "min_radius": (2.3, 2.3)},
+        3.06: {"max_radius_time": (-5.0, -5.0), "max_radius": (-5.3, -5.3), "collapse_time": (-3.0, -3.0),
+               "min_radius": (19.1, 19.1)},
+        3.83: {"max_radius_time": (-4.4, -4.4), "max_radius": (-4.4, -4.4), "collapse_time": (-2.4, -2.4),
+               "min_radius": (19.3, 19.3)},
     }),
 }
 # Zamyshlyaev-Yakovlev 127.1 and 53.1 MPa against 132.13 and 50.84 (shock_convergence.txt)
@@ -119,6 +124,9 @@ def band(case) -> dict:
         n = min(b.radius for b in case.bubbles) / dx
         if case.domain.shape != "sphere" or case.environment.gravity or case.resolution.h_factor != 2.0:
             notes.append("measured in a far-field sphere without gravity at h = 2 dx; this case differs")
+        if case.water.eos == "mie-gruneisen" or case.water.tait_c0 is not None or case.numerics.alpha != 0.02:
+            notes.append("measured in Tait water at its artificial sound speed with alpha 0.02; this case's water or "
+                         "viscosity differs (benchmarks/bubble_single.txt has Mie-Grueneisen and alpha rows)")
         from solver.tiers import ambient_pressure
 
         for k, b in enumerate(case.bubbles):

@@ -119,7 +119,7 @@ def test_a_target_nothing_meets_is_refused_naming_the_quantity_and_the_best_band
 
 
 def test_a_bubble_target_picks_the_measured_sph_bubble_not_the_unmeasured_ode():
-    chosen, record = _pick("bubble-single", **{"accuracy.collapse_time": 0.03})
+    chosen, record = _pick("bubble-single", **{"accuracy.collapse_time": 0.035})
     level = next(iter(accuracy.LADDERS["sph-bubble"].levels))
     assert (chosen.model, record["resolution"]) == ("sph", pytest.approx(level))
     assert record["band"]["collapse_time"]["low"] == accuracy.LADDERS["sph-bubble"].levels[level]["collapse_time"][0]

@@ -1,0 +1,121 @@
+"""The bubble part of docs/validation.md: the single bubble's first cycle by every model, against
+Keller-Miksis of the same initial state at the physical c = 1480 m/s.
+
+Rows: the SPH runs saved by ``bubble_single.py run`` (benchmarks/data/bubble_single/*.json: far-field
+treatment, distance, water, resolution, viscosity; errors against Keller-Miksis at 1480 m/s and at
+the run's own c, the model-consistent comparison), and the ODE tier's other equations
+(Rayleigh-Plesset, Gilmore) and Keller-Miksis at the SPH's artificial c = 566 m/s, on the library
+bubble's initial state, timed here. Quantities: t(R_max), R_max, the first collapse time and R_min
+(probes.first_cycle), the gas pressure peak of the collapse and the peak 2 R_max from the centre
+(bubble_single.measure). The Pareto fronts are over wall time and |error| against physical water.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import cases
+import pareto
+from pareto import pct
+from solver import probes
+from solver.tiers import scene_of
+from solver.tiers.bubble_ode import solve
+
+HERE = Path(__file__).parent
+DATA = HERE / "data" / "bubble_single"
+C_PHYSICAL = 1480.0
+QUANTITIES = {"t_max": "t(R_max)", "R_max": "R_max", "t_min": "collapse time", "R_min": "R_min",
+              "p_gas": "gas peak", "p_gauge_mean": "peak at 2 R_max"}
+ODE_T_END = 3.4e-3  # s, bubble_single.T_END
+
+
+def _errors(got: dict, ref: dict) -> dict:
+    return {q: got[q] / ref[q] - 1.0 if np.isfinite(got.get(q, np.nan)) and ref.get(q) else np.nan
+            for q in QUANTITIES}
+
+
+def sph_rows() -> list[dict]:
+    """One row per saved SPH run, errors against Keller-Miksis at 1480 m/s (``phys``) and at the
+    run's own c (``model``)."""
+    out = []
+    for path in sorted(DATA.glob("*.json")):
+        m = json.loads(path.read_text())
+        ran = m.get("ran", {})
+        out.append({"model": f"SPH {m['label']}", "config": f"SPH {m['treatment']} {m['water']}", "n": m["n0"],
+                    "steps": m["steps"], "wall": m["wall"], "status": m["status"],
+                    "err": {"phys": _errors(m["sph"], m["refs"]["physical"]),
+                            "model": _errors(m["sph"], m["refs"]["model"])},
+                    "ran": f"{ran.get('commit', '?')}, {ran.get('date', '?')}, {ran.get('threads', '?')} thr"})
+    return out
+
+
+def ode_rows() -> list[dict]:
+    """Rayleigh-Plesset and Gilmore at 1480 m/s and Keller-Miksis at 566 m/s, on the library
+    bubble's initial state, against Keller-Miksis at 1480 m/s (each timed here)."""
+    scene = dataclasses.replace(scene_of(cases.load("bubble-single", {"model": "ode", "environment.gravity": False})),
+                                c=C_PHYSICAL)
+    times = np.arange(0.0, ODE_T_END + 0.5e-6, 1.0e-6)
+
+    def cycle(s):
+        t0 = time.perf_counter()
+        block, _ = solve(s, times)
+        wall = time.perf_counter() - t0
+        R = block.R[:, 0]
+        out = probes.first_cycle(times, R)
+        return out | {"p_gas": float(s.gas_pressure(out["R_min"])[0]), "p_gauge_mean": np.nan}, wall
+
+    ref, _ = cycle(dataclasses.replace(scene, equation="keller-miksis"))
+    rows = []
+    for label, s in (("ODE Rayleigh-Plesset", dataclasses.replace(scene, equation="rayleigh-plesset")),
+                     ("ODE Gilmore", dataclasses.replace(scene, equation="gilmore")),
+                     ("ODE Keller-Miksis, c 566 m/s", dataclasses.replace(scene, equation="keller-miksis", c=566.0))):
+        got, wall = cycle(s)
+        rows.append({"model": label, "config": label, "n": None, "steps": None, "wall": wall, "status": "successful",
+                     "err": {"phys": _errors(got, ref), "model": {q: np.nan for q in QUANTITIES}}, "ran": "here"})
+    return rows
+
+
+def markdown(rows: list[dict]) -> list[str]:
+    """The section's lines: the table (physical, and in brackets model-consistent), the fronts."""
+    L = ["## Bubbles", "",
+         "The library bubble (R0 3.06 mm, p_g0 4.92 MPa, gas 10 kg/m³, γ 1.25, 1 m deep; no gravity, the z = 0 "
+         "plane a mirror) through its first cycle, against Keller–Miksis of the same initial state at the physical "
+         "c = 1480 m/s and, in brackets, at the run's own sound speed (the model-consistent comparison; Tait water "
+         "runs at the artificial 566 m/s). SPH rows from `benchmarks/bubble_single.py` (labels: far-field "
+         "treatment, distance in R_max, water, dx when not 1 mm, `-aX` the viscosity α); the pairs are in "
+         "`benchmarks/bubble_pair.txt`.", "",
+         "| model | particles | steps | wall s | " + " | ".join(QUANTITIES.values()) + " | status | ran at |",
+         "|---|---|---|---|" + "---|" * len(QUANTITIES) + "---|---|"]
+    for r in rows:
+        cells = [pct(r["err"]["phys"][q]) + (f" ({pct(r['err']['model'][q])})"
+                                               if np.isfinite(r["err"]["model"][q]) else "") for q in QUANTITIES]
+        status = "ok" if r["status"].startswith("successful") else r["status"].split(":")[0]
+        L.append(f"| {r['model']} | {r['n'] or ''} | {r['steps'] or ''} | {r['wall']:.3g} | " + " | ".join(cells)
+                 + f" | {status} | {r['ran']} |")
+    L += ["", "Pareto fronts (wall time against |error| against physical water):", ""]
+    for q in ("t_min", "R_min", "p_gas"):
+        L.append(f"* {QUANTITIES[q]}: " + " → ".join(
+            f"{r['model']} ({r['wall']:.3g} s, {pct(r['err']['phys'][q])} %)" for r in pareto.front(rows, "phys", q)))
+    L += ["", "For one free spherical bubble the ODE tiers are the answer in milliseconds (Keller–Miksis is the "
+          "reference itself); the SPH earns its cost where the bubble does not stay spherical or alone: pairs, "
+          "walls, jets (`benchmarks/bubble_pair.txt`)."]
+    return L + [""]
+
+
+def figure(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    for ax, q in zip(axes, ("t_min", "R_min", "p_gas")):
+        for r in (r for r in rows if np.isfinite(r["err"]["phys"][q])):
+            ax.loglog(*pareto.point(r, "phys", q), "o" if r["model"].startswith("SPH") else "s", label=r["model"])
+        pareto.draw_front(ax, rows, "phys", q, f"|{QUANTITIES[q]} error|")
+    pareto.save(fig, axes, "% against Keller-Miksis at c = 1480 m/s", path, 0.8)
