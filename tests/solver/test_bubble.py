@@ -96,8 +96,10 @@ CYCLE = {"resolution.dx": 1.0e-3, "resolution.h_factor": 2.0, "environment.gravi
 
 def cycle(overrides: dict) -> dict:
     """Run the cycle; the measured first cycle (probes.first_cycle) with the collapse pressure
-    peak in the gas, that of Keller-Miksis of the same initial state and the model's c, the VAS
-    band fraction and the mass drift."""
+    peak in the gas (``p_gas``: of the largest particle pressure; ``p_gas_mean``: of the
+    mass-weighted mean, the bubble pressure Keller-Miksis's uniform gas stands for), both against
+    Keller-Miksis of the same initial state and the model's c, the VAS band fraction and the mass
+    drift."""
     case = cases.load("bubble-single", {**CYCLE, **overrides})
     dx = case.resolution.dx
     model = build(case)
@@ -107,6 +109,7 @@ def cycle(overrides: dict) -> dict:
     out = run(model, sink)
     t, vol = sink.series("bubbles", "volume")
     _, pmax = sink.series("bubbles", "pressure_max")
+    _, pmean = sink.series("bubbles", "pressure_mean")
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
     times = np.arange(0.0, 3.5e-3, 1e-6)
     block, _ = solve(scene, times)
@@ -118,7 +121,8 @@ def cycle(overrides: dict) -> dict:
             "mass": model.parts.m.sum() / mass0 - 1.0,
             "band": float(np.mean((areas >= vas.alpha_merge) & (areas < vas.alpha_split))),
             "err": {k: sph[k] / km[k] - 1.0 for k in sph},
-            "p_gas": float(np.max(pmax[after, -1])) / float(scene.gas_pressure(km["R_min"])[0]) - 1.0}
+            "p_gas": float(np.max(pmax[after, -1])) / float(scene.gas_pressure(km["R_min"])[0]) - 1.0,
+            "p_gas_mean": float(np.max(pmean[after, -1])) / float(scene.gas_pressure(km["R_min"])[0]) - 1.0}
 
 
 def test_single_bubble_cycle_in_the_far_field_sphere():
@@ -138,12 +142,15 @@ def test_single_bubble_cycle_in_the_far_field_sphere():
 def test_single_bubble_cycle_meets_the_far_field_goals():
     """Issue 12's goals for the far-field boundary at 4 R_max (t(R_max), R_max and the first
     collapse within 2 % of Keller-Miksis of the same initial state and c) and for the collapse
-    (R_min within 10 %, the gas pressure peak within 20 %), at dx = 0.8 mm (slow)."""
+    (R_min within 10 %, the gas pressure peak within 20 %), at dx = 0.8 mm (slow). The peak is
+    that of the bubble's mean gas pressure: Keller-Miksis's gas is uniform, and the largest
+    particle pressure is one particle's spike that jumps with the step sequence (docs/method.md
+    §11)."""
     m = cycle({"resolution.dx": 0.8e-3})
     assert m["status"] == "successful" and m["finite"], m
     e = m["err"]
     assert (abs(e["R_max"]) < 0.02 and abs(e["t_max"]) < 0.02 and abs(e["t_min"]) < 0.02
-            and abs(e["R_min"]) < 0.10 and abs(m["p_gas"]) < 0.20), m
+            and abs(e["R_min"]) < 0.10 and abs(m["p_gas_mean"]) < 0.20), m
 
 
 @pytest.mark.slow
