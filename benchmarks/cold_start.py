@@ -109,7 +109,7 @@ def main(argv=None) -> None:
         return per_function()
     import provenance
 
-    print(f"README demo with an empty Numba cache; {provenance.line()}; measured with other jobs on the machine")
+    print(f"README demo with an empty Numba cache; {provenance.line()}")
     trees = {"this": ROOT}
     if args.baseline:
         base = Path(tempfile.gettempdir()) / f"axisph-baseline-{args.baseline}"

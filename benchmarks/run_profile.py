@@ -157,7 +157,7 @@ def profile(args) -> None:
     res = whole_run(case, timers)
     wall = res["wall"]
     print(f"{args.case} {' '.join(args.set)}")
-    print(f"{provenance.line()}; measured with other jobs on the machine")
+    print(provenance.line())
     print(f"{res['n']} particles at the end, {res['steps']} steps, run wall {wall:.2f} s (compiling {res['compile']:.2f} s) "
           f"({res['n'] * res['steps'] / wall / 1e6:.3f} M particle-steps/s over the whole run), "
           f"neighbour lists built {rebuilds[0].n_rebuilds} times "
@@ -183,8 +183,7 @@ def compare(args) -> None:
     code = f"import sys; sys.path.insert(1, {str(HERE)!r}); import run_profile; run_profile.one({args.case!r}, {args.set!r})"
     cmd = [sys.executable, "-c", code]
     times: dict[str, list[float]] = {k: [] for k in trees}
-    print(f"{args.case} {' '.join(args.set)}; baseline {args.rev} against {provenance.line()}; "
-          f"measured with other jobs on the machine")
+    print(f"{args.case} {' '.join(args.set)}; baseline {args.rev} against {provenance.line()}")
     for rep in range(args.reps):
         for label in (("baseline", "this") if rep % 2 == 0 else ("this", "baseline")):
             env = {**os.environ, "PYTHONPATH": str(trees[label])}

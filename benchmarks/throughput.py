@@ -30,7 +30,7 @@ PPR_FOR_12K = 10.0  # the auto domain at 10 particles per charge radius holds ~1
 
 
 def main():
-    print(f"{provenance.line()}; measured with other jobs on the machine")
+    print(provenance.line())
     print(f"threads: {numba.get_num_threads()} (cores: {os.cpu_count()}); {STEPS} timed RK4 steps after 2 warm-up steps")
     print(f"{'N fluid':>8s} {'walls':>6s} {'ppr':>5s} {'s/step':>8s} {'us/particle-step':>17s} {'Mparticle-steps/s':>18s}")
     for target in TARGETS:
