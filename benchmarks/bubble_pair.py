@@ -51,7 +51,8 @@ Findings (REPRODUCED / NOT REPRODUCED / NOT REACHED when the run ended before th
     late collapse (from V = Vmax/2 to the ring, or to t_Vmin) the far-side wall moves
     towards the mid-plane (mean speed > 0) faster than the near-side wall moves away from it.
 (d) t_Vmax(g3.01) < t_Vmax(g1.66).
-(e) collapse pressure peak (g3.01) > that of g1.66.
+(e) collapse pressure peak (g3.01) > that of g1.66: of the largest gas particle pressure (the paper's
+    Fig. 10), beside it that of the mean gas pressure and the mid-plane gauge's.
 """
 
 from __future__ import annotations
@@ -186,6 +187,7 @@ def run(key: str, dx: float, t_end: float | None, wall_budget: float, snap_dt: f
             "split": model.counters["n_split"], "merge": model.counters["n_merge"], "dx": model.dx,
             "t": t, "V": vol[:, -1] if vol.size else vol,
             "pmax": sink.series("bubbles", "pressure_max")[1][:, -1] if t.size else t,
+            "pmean": sink.series("bubbles", "pressure_mean")[1][:, -1] if t.size else t,
             "gauge": sink.series("gauges", "pressure")[1][:, 0] if t.size else t, "c": model.sponge["c"], "R0": R0,
             "cz": sink.series("bubbles", "centroid_z")[1] if t.size else t,
             "ngas": sink.series("bubbles", "n_particles")[1][:, -1] if t.size else t}
@@ -203,7 +205,8 @@ def ode_reference(r: dict, c: float) -> dict:
     over = {"model": "ode", "time.t_end": t_end, "water.c0": c} | {f"bubbles.{k}.radius": float(R) for k, R in enumerate(r["R0"])}
     solver.run(solver.build(cases.load(CASES[key], over)), sink)
     t, vol = sink.series("bubbles", "volume")
-    return {"t": t, "V": vol[:, -1], "pmax": sink.series("bubbles", "pressure_max")[1][:, -1], "t_valid": t_end,
+    pmax = sink.series("bubbles", "pressure_max")[1][:, -1]
+    return {"t": t, "V": vol[:, -1], "pmax": pmax, "pmean": pmax, "t_valid": t_end,
             "c": c, "gauge": sink.series("gauges", "pressure")[1][:, 0]}
 
 
@@ -225,7 +228,7 @@ def events(res) -> dict:
     j = i + int(np.argmin(V[i:]))
     ev.update(t_Vmin=t[j], Vmin=V[j], vmin_reached=bool(V[j:].max() > (1 + VMIN_RISE) * V[j]))
     after = t > t[i]
-    for name, series in (("p", pmax), ("g", res["gauge"][keep])):
+    for name, series in (("p", pmax), ("m", res["pmean"][keep]), ("g", res["gauge"][keep])):
         ev[f"{name}_peak"] = float(np.nanmax(series[after])) if after.any() else np.nan
         ev[f"t_{name}_peak"] = float(t[after][np.nanargmax(series[after])]) if after.any() else np.nan
     return ev
@@ -316,6 +319,9 @@ def findings(res: dict) -> list[str]:
             L.append(f"(e) collapse pressure peak in the gas (max pressure_max after t_Vmax, the paper's Fig. 10): gamma "
                      f"3.01 {b['p_peak'] / 1e6:.3f} MPa at {ms(b['t_p_peak'])}, gamma 1.66 {a['p_peak'] / 1e6:.3f} MPa at "
                      f"{ms(a['t_p_peak'])}: " + verdict(b["p_peak"] > a["p_peak"], True))
+            L.append(f"    of the mean gas pressure (what the coupled ODE's uniform gas stands for): gamma 3.01 "
+                     f"{b['m_peak'] / 1e6:.3f} MPa at {ms(b['t_m_peak'])}, gamma 1.66 {a['m_peak'] / 1e6:.3f} MPa at "
+                     f"{ms(a['t_m_peak'])}: larger at the larger gamma {'yes' if b['m_peak'] > a['m_peak'] else 'no'}")
             L.append(f"    at the mid-plane gauge (2 R_max off the axis): gamma 3.01 {b['g_peak'] / 1e6:.3f} MPa at "
                      f"{ms(b['t_g_peak'])}, gamma 1.66 {a['g_peak'] / 1e6:.3f} MPa at {ms(a['t_g_peak'])}: larger at "
                      f"the larger gamma {'yes' if b['g_peak'] > a['g_peak'] else 'no'}")
