@@ -21,6 +21,7 @@ import numpy as np
 
 import cases
 import pareto
+from bubble_single import C_PHYSICAL, T_END
 from pareto import pct
 from solver import probes
 from solver.tiers import scene_of
@@ -28,10 +29,8 @@ from solver.tiers.bubble_ode import solve
 
 HERE = Path(__file__).parent
 DATA = HERE / "data" / "bubble_single"
-C_PHYSICAL = 1480.0
 QUANTITIES = {"t_max": "t(R_max)", "R_max": "R_max", "t_min": "collapse time", "R_min": "R_min",
               "p_gas": "gas peak", "p_gauge_mean": "peak at 2 R_max"}
-ODE_T_END = 3.4e-3  # s, bubble_single.T_END
 
 
 def _errors(got: dict, ref: dict) -> dict:
@@ -59,7 +58,7 @@ def ode_rows() -> list[dict]:
     bubble's initial state, against Keller-Miksis at 1480 m/s (each timed here)."""
     scene = dataclasses.replace(scene_of(cases.load("bubble-single", {"model": "ode", "environment.gravity": False})),
                                 c=C_PHYSICAL)
-    times = np.arange(0.0, ODE_T_END + 0.5e-6, 1.0e-6)
+    times = np.arange(0.0, T_END + 0.5e-6, 1.0e-6)
 
     def cycle(s):
         t0 = time.perf_counter()

@@ -34,6 +34,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from cases.schema import Numerics
+
 SHOCK_SOURCE = "benchmarks/shock_convergence.txt"
 SHOCK_SCENE = ("8.3 kg TNT at depth 0 on the auto domain, gauges at 9.4 and 18.7 charge radii, against the "
                "converged 1-D solution of the same equations")
@@ -46,6 +48,7 @@ SHOCK_NUMERICS = {"numerics.viscosity": "riemann", "numerics.limiter": "van-alba
 REMAP_RADIUS = 4.70  # the measured remap radius, 0.5 m of 8.3 kg in charge radii
 REMAP_CELLS = 200.0
 BUBBLE_RATIO = 44.3  # p_g0/p_inf of bubble-single (4.92 MPa at 1 m depth)
+BUBBLE_ALPHA = Numerics.model_fields["alpha"].default  # the viscosity the bubble ladder ran with
 
 
 @dataclass(frozen=True)
@@ -124,9 +127,9 @@ def band(case) -> dict:
         n = min(b.radius for b in case.bubbles) / dx
         if case.domain.shape != "sphere" or case.environment.gravity or case.resolution.h_factor != 2.0:
             notes.append("measured in a far-field sphere without gravity at h = 2 dx; this case differs")
-        if case.water.eos == "mie-gruneisen" or case.water.tait_c0 is not None or case.numerics.alpha != 0.02:
-            notes.append("measured in Tait water at its artificial sound speed with alpha 0.02; this case's water or "
-                         "viscosity differs (benchmarks/bubble_single.txt has Mie-Grueneisen and alpha rows)")
+        if case.water.eos == "mie-gruneisen" or case.water.tait_c0 is not None or case.numerics.alpha != BUBBLE_ALPHA:
+            notes.append(f"measured in Tait water at its artificial sound speed with alpha {BUBBLE_ALPHA:g}; this case's "
+                         "water or viscosity differs (benchmarks/bubble_single.txt has Mie-Grueneisen and alpha rows)")
         from solver.tiers import ambient_pressure
 
         for k, b in enumerate(case.bubbles):

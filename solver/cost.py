@@ -43,8 +43,9 @@ SAMPLES = 400  # times at which the fast tier's states are taken
 TIER_STEPS = 5000  # most steps of the fast tier (a long run is extrapolated beyond them)
 CELLS_PER_RADIUS = 20  # the 1-D tier's resolution for the signal speeds
 PROBE_STEPS = 5
-# The probes: library cases made small and short, each at two resolutions (about 4 000 and
-# 15 000 fluid particles), so that a step's cost a + b N is measured with its fixed part a.
+# The probes: library cases made small and short, each at two resolutions (the shock about 4 000
+# and 15 000 fluid particles, the bubble in its far-field sphere about 1 800 and 6 300), so that
+# a step's cost a + b N is measured with its fixed part a.
 PROBES = {
     "shock": ("shock-tnt-8.3kg", {"domain.r_max": 1.0, "domain.z_min": -1.0, "domain.z_max": 1.0, "time.t_end": 1.0e-3},
               "resolution.particles_per_radius", (5, 10)),

@@ -143,7 +143,7 @@ class Server:
 def shared_server(tmp_path_factory):
     """One open server (no token, 2 workers, at most 8 000 particles) for the tests that only
     add runs of their own to it. The limit lies above the SPH tank run (~4 400 particles) and
-    below the library bubble cases as shipped (9 600-12 200 particles, 9-10 minutes each), so
+    below the library bubble cases as shipped (9 600-12 200 particles, minutes each), so
     that the schema fuzz's plain submissions of those are refused instead of holding a worker
     while the other tests wait for theirs."""
     server = Server(tmp_path_factory.mktemp("shared") / "data", "--workers", "2", "--max-particles", "8000")

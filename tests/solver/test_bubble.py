@@ -115,14 +115,15 @@ def cycle(overrides: dict) -> dict:
     block, _ = solve(scene, times)
     sph, km = probes.first_cycle(t, R), probes.first_cycle(times, block.R[:, 0])
     after = t > sph["t_max"]
+    p_km = float(scene.gas_pressure(km["R_min"])[0])
     areas = np.concatenate([s["area"][s["bubble"] >= 0] for _, s in sink.snapshots]) / dx**2
     vas = case.numerics.vas
     return {"status": out["status"], "finite": bool(np.all(np.isfinite(vol))), "t_end": t[-1],
             "mass": model.parts.m.sum() / mass0 - 1.0,
             "band": float(np.mean((areas >= vas.alpha_merge) & (areas < vas.alpha_split))),
             "err": {k: sph[k] / km[k] - 1.0 for k in sph},
-            "p_gas": float(np.max(pmax[after, -1])) / float(scene.gas_pressure(km["R_min"])[0]) - 1.0,
-            "p_gas_mean": float(np.max(pmean[after, -1])) / float(scene.gas_pressure(km["R_min"])[0]) - 1.0}
+            "p_gas": float(np.max(pmax[after, -1])) / p_km - 1.0,
+            "p_gas_mean": float(np.max(pmean[after, -1])) / p_km - 1.0}
 
 
 def test_single_bubble_cycle_in_the_far_field_sphere():
@@ -160,7 +161,7 @@ def test_pair_runs_through_contact_and_the_first_collapse():
     where its particles, carried out from the axis, shrink to a fraction of dx^2 (the interface
     distance's h floor, docs/method.md §3). The run goes through it to a recorded rebound of the
     pair's total volume, rows finite, mass to round-off. No accuracy bound: the coupled ODE of two
-    spherical bubbles is no converged reference for a pair that merges (slow, ~9 minutes)."""
+    spherical bubbles is no converged reference for a pair that merges (slow)."""
     case = cases.load("bubble-pair-g1.66", {"time.t_end": 3.6e-3, "output.gauge_dt": 5e-6})
     model = build(case)
     mass0 = model.parts.m.sum()
