@@ -81,6 +81,7 @@ class Stepper:
         self.last_stage: Stage | None = None
         self.n_l_fallback = 0
         self.n_rebuilds = 0
+        self.vas = vas.Params.of(model, self.h)
         self.boundary = farfield.Boundary(model) if model.sphere else None
         self.records = self.boundary is not None or (model.sponge["far_field"] and model.sponge["walls"])
         if self.records and model.far_field["t"].size == 0:
@@ -114,6 +115,21 @@ class Stepper:
     def invalidate(self) -> None:
         """Forget the neighbour lists (after particles were added, removed or reordered)."""
         self.last_stage = None
+
+    def adapt(self) -> tuple[int, int]:
+        """Split and merge of the model's gas particles (vas.adapt): replaces ``model.parts`` and
+        forgets the neighbour lists when anything was checked on a stage, counts n_split / n_merge,
+        returns (splits, merges) of this call."""
+        m = self.model
+        if self.vas is None:
+            return 0, 0
+        parts, (n_split, n_merge) = vas.adapt(m.parts, self.stage, self.vas)
+        if parts is not m.parts:
+            m.parts = parts
+            self.invalidate()
+            m.counters["n_split"] += n_split
+            m.counters["n_merge"] += n_merge
+        return n_split, n_merge
 
     def evaluate(self, y: np.ndarray, sound: bool = True) -> np.ndarray:
         """Time derivatives of the state rows (r, z, ur, uz, rho, e) (P-2, P-3)."""
@@ -165,7 +181,7 @@ class Stepper:
             motion.sponge(y, P.mat, m.mat_kind, m.mat_par, dt, m.box[0], m.box[1], m.box[2], sp["width"],
                           self.sponge_walls, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"],
                           amp, z_c)
-        vas.adapt(self)  # split/merge of gas particles after the full step (method.md §8)
+        self.adapt()  # split/merge of gas particles after the full step (method.md §8)
         if self.records:  # the volumes as the bubble histories see them (after split/merge)
             rows = farfield.record(m, m.t + dt)
             if self.boundary is not None:

@@ -48,6 +48,7 @@ order (w = mass fractions, eps = relative density deviations): 0.25 % for partne
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -56,42 +57,61 @@ from cases.schema import VAS_DAUGHTER_DENSITY_LIMIT
 from solver import eos, rates
 from solver.ghosts import P, RHO, V, X, Z
 from solver.kernel import f
-from solver.model import Particles
+from solver.model import Model, Particles
 
 EDGE_GAP = 0.25  # dx: no split of a mother nearer the axis or the symmetry plane (module docstring)
 
 
-def adapt(stepper) -> tuple[int, int]:
-    """Split and merge the gas particles of ``stepper.model`` (see the module docstring);
-    replaces ``model.parts`` when anything changed, updates the counters n_split / n_merge and
-    returns (splits, merges) of this call."""
-    model = stepper.model
-    vas = model.case.numerics.vas
-    if not vas.enabled:
-        return 0, 0
-    parts = model.parts
-    v0 = model.dx * model.dx
-    gas = np.asarray([eos.is_gas(k) for k in model.mat_kind])[parts.mat]
+class Params(NamedTuple):
+    """What split and merge read of the scene: the case's thresholds (cases.schema.VAS), the
+    lattice, the materials and the symmetry plane, fixed for a run."""
+
+    alpha_split: float
+    alpha_merge: float
+    dx: float  # V0 = dx^2
+    h: float
+    z_mirror: float  # nan without a symmetry plane
+    gas_mat: np.ndarray  # bool per material: eos.is_gas of its kind
+    mat_kind: np.ndarray
+    mat_par: np.ndarray
+    same_phase: bool  # a bubble scene: the daughters' pressure gradient is the gas's own
+
+    @classmethod
+    def of(cls, model: Model, h: float) -> Params | None:
+        """The model's parameters; None where the case switches the scheme off."""
+        vas = model.case.numerics.vas
+        if not vas.enabled:
+            return None
+        return cls(vas.alpha_split, vas.alpha_merge, model.dx, h, model.z_mirror,
+                   np.asarray([eos.is_gas(k) for k in model.mat_kind]), model.mat_kind, model.mat_par,
+                   bool(model.case.bubbles))
+
+
+def adapt(parts: Particles, stage, params: Params) -> tuple[Particles, tuple[int, int]]:
+    """Split and merge the gas particles ``parts`` (see the module docstring); returns the new
+    particles and (splits, merges). ``stage(y)`` gives the extended arrays and neighbour lists of
+    the state rows ``y`` (step.Stage, its EOS refresh included); it is called only where some
+    particle crosses a threshold, and then the particles returned are new arrays (the caller's
+    lists are stale), else ``parts`` itself is returned."""
+    v0 = params.dx * params.dx
+    gas = params.gas_mat[parts.mat]
     area = parts.area
-    edge = np.minimum(parts.r, np.inf if np.isnan(model.z_mirror) else parts.z - model.z_mirror)
-    split = gas & (area >= vas.alpha_split * v0) & (edge >= EDGE_GAP * model.dx)
-    small = gas & (area < vas.alpha_merge * v0)
+    edge = np.minimum(parts.r, np.inf if np.isnan(params.z_mirror) else parts.z - params.z_mirror)
+    split = gas & (area >= params.alpha_split * v0) & (edge >= EDGE_GAP * params.dx)
+    small = gas & (area < params.alpha_merge * v0)
     if not (split.any() or small.any()):
-        return 0, 0
-    stage = stepper.stage(parts.y)
+        return parts, (0, 0)
+    st = stage(parts.y)
     s_idx = np.flatnonzero(split)
     m_idx = np.flatnonzero(small & ~split)
     pairs = np.empty((0, 2), np.int64)
     if m_idx.size:
-        partner = merge_partners(m_idx, parts.n, stage.ext, stage.ptr, stage.nbr, parts.bubble, split,
-                                 parts.m, parts.y, stepper.h, vas.alpha_split * v0)
+        partner = merge_partners(m_idx, parts.n, st.ext, st.ptr, st.nbr, parts.bubble, split,
+                                 parts.m, parts.y, params.h, params.alpha_split * v0)
         pairs = claim_pairs(m_idx, partner, parts.n)
-    model.parts = apply(parts, s_idx, pairs, stage, stepper.h, model.mat_kind, model.mat_par, model.z_mirror,
-                        bool(model.case.bubbles))
-    stepper.invalidate()
-    model.counters["n_split"] += int(s_idx.size)
-    model.counters["n_merge"] += int(pairs.shape[0])
-    return int(s_idx.size), int(pairs.shape[0])
+    out = apply(parts, s_idx, pairs, st, params.h, params.mat_kind, params.mat_par, params.z_mirror,
+                params.same_phase)
+    return out, (int(s_idx.size), int(pairs.shape[0]))
 
 
 def apply(parts: Particles, s_idx: np.ndarray, pairs: np.ndarray, stage, h: float, mat_kind, mat_par,

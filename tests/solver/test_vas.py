@@ -1,9 +1,9 @@
 """Volume adaptive scheme (solver/vas.py, method.md §8, P-10): invariants of split and merge.
 
 Each test builds a small bubble-stage model (a gas bubble in Tait water, a few hundred particles),
-changes the gas state so that particles cross the thresholds, and calls ``vas.adapt`` directly
-(no time stepping). Tolerances: round-off, i.e. a few ulp of the summed quantity (1e-13 relative),
-except the pressure reconstruction, which is exact for a linear field up to the accuracy of the
+changes the gas state so that particles cross the thresholds, and calls ``Stepper.adapt`` (vas.adapt
+on the model's particles) directly (no time stepping). Tolerances: round-off, i.e. a few ulp of the
+summed quantity (1e-13 relative), except the pressure reconstruction, which is exact for a linear field up to the accuracy of the
 renormalised operator on a full lattice (1e-9 relative, its own round-off over ~20 neighbours).
 """
 
@@ -61,7 +61,7 @@ def test_mass_and_momentum_exact_through_many_splits_and_merges():
     # expand the gas 8x in area (two split generations), then compress it back 12x
     for factor in [0.7] * 6 + [1.5] * 7:
         scale_gas_density(model, factor)
-        s, m = vas.adapt(stepper)
+        s, m = stepper.adapt()
         seen_split += s
         seen_merge += m
         dev = np.abs(totals(model) - ref) / scale
@@ -73,6 +73,18 @@ def test_mass_and_momentum_exact_through_many_splits_and_merges():
     assert model.counters["n_split"] == seen_split and model.counters["n_merge"] == seen_merge
 
 
+def test_nothing_to_adapt_builds_no_stage():
+    """With every gas particle inside the band, vas.adapt returns the particles themselves and
+    never asks for a stage (the neighbour lists stay valid)."""
+    model, stepper = small_model()
+
+    def no_stage(y):
+        raise AssertionError("stage built with nothing to split or merge")
+
+    parts, counts = vas.adapt(model.parts, no_stage, stepper.vas)
+    assert parts is model.parts and counts == (0, 0)
+
+
 def test_daughters_never_at_or_below_the_axis():
     """A large gas particle next to the axis (r_m < sqrt(V_m)/4): the inner daughters go to
     r_m/2, the masses still sum to m_m."""
@@ -82,7 +94,7 @@ def test_daughters_never_at_or_below_the_axis():
     i = gas[np.argmin(P.r[gas])]  # first column, r = dx/2
     P.m[i] *= 6.0  # area 6 V0: sqrt(V)/4 = 0.61 dx > r = 0.5 dx
     m_i, r_i = P.m[i], P.r[i]
-    s, _ = vas.adapt(stepper)
+    s, _ = stepper.adapt()
     assert s >= 1
     Q = model.parts
     d = Q.take(np.arange(Q.n - 4 * s, Q.n))  # daughters are appended last, four per mother
@@ -100,16 +112,16 @@ def test_no_cycling_daughters_and_merged_particles_inside_the_band():
     vas_cfg = model.case.numerics.vas
     v0 = DX * DX
     scale_gas_density(model, 0.6)  # areas ~1.67 V0: every gas particle splits
-    s, m = vas.adapt(stepper)
+    s, m = stepper.adapt()
     assert s > 0
     area = model.parts.area[gas_of(model)]
     assert area.min() >= vas_cfg.alpha_merge * v0 and area.max() < vas_cfg.alpha_split * v0
-    assert vas.adapt(stepper) == (0, 0)
+    assert stepper.adapt() == (0, 0)
     scale_gas_density(model, 1.6 / 0.3)  # areas below 0.3 V0: merges
-    s, m = vas.adapt(stepper)
+    s, m = stepper.adapt()
     assert m > 0 and s == 0
     assert model.parts.area[gas_of(model)].max() < vas_cfg.alpha_split * v0
-    s2, _ = vas.adapt(stepper)
+    s2, _ = stepper.adapt()
     assert s2 == 0
 
 
@@ -118,7 +130,7 @@ def test_each_particle_in_at_most_one_merge_per_step():
     scale_gas_density(model, 4.0)  # every gas particle is a merge candidate
     P = model.parts
     n_gas = gas_of(model).sum()
-    _, m = vas.adapt(stepper)
+    _, m = stepper.adapt()
     assert 0 < m <= n_gas // 2
     assert gas_of(model).sum() == n_gas - m
     # the pair selection itself: random preferences, every index at most once
@@ -146,7 +158,7 @@ def test_split_reconstructs_a_linear_pressure_field():
     gas = np.flatnonzero(gas_of(model))
     i = gas[np.argmin(np.hypot(P.r[gas] - 3.5 * DX, P.z[gas]))]  # well inside the gas, 3.5 dx off the axis
     P.m[i] *= 1.7
-    s, _ = vas.adapt(stepper)
+    s, _ = stepper.adapt()
     assert s == 1
     Q = model.parts
     rd, zd = Q.r[-4:], Q.z[-4:]
@@ -172,5 +184,5 @@ def test_no_split_within_a_quarter_spacing_of_the_axis():
         P.m[i] *= 6.0
         P.y[0, i] = r * model.dx
         m_i = P.m[i]
-        vas.adapt(stepper)
+        stepper.adapt()
         assert (m_i not in model.parts.m) == splits
