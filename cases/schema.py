@@ -170,7 +170,10 @@ class Time(_Strict):
     # both blew up at 1.5 (benchmarks/stability_map.txt).
     cfl: float = Field(0.25, gt=0.0, le=1.0, description="CFL number of the time-step rule (method.md §10); above 1 "
                        "the library shock blows up within its first steps (benchmarks/stability_map.txt)")
-    integrator: Literal["rk4", "pc"] = "rk4"
+    integrator: Literal["auto", "rk4", "pc"] = Field(
+        "auto", description="time integrator (method.md §10): rk4, the classical four-stage Runge-Kutta; pc, the "
+        "two-stage predictor-corrector, half the right-hand sides; auto, pc for a charge and rk4 for gas bubbles or "
+        "a remap (Case.integrator)")
     max_steps: int = Field(10_000_000, ge=1, le=10**9)
 
 
@@ -398,6 +401,16 @@ class Case(_Strict):
         if wrong:
             raise ValueError("\n".join(f"accuracy.{q}: a {stage} quantity; this case has no {what}"
                                         for q, stage, what in wrong))
+
+    def integrator(self) -> str:
+        """The time integrator the case runs with: ``time.integrator``, or for ``auto`` the
+        predictor-corrector for a charge, whose shock ladder it gives with the errors of RK4 within
+        the gauges' spread at half the right-hand sides, and RK4 for gas bubbles, whose collapse it
+        takes deeper, and for a remap, measured with RK4 only (benchmarks/integrator.txt,
+        docs/method.md §10)."""
+        if self.time.integrator != "auto":
+            return self.time.integrator
+        return "pc" if self.charges and self.initial.remap is None else "rk4"
 
     def sphere_centre(self) -> float:
         """z of the centre of a spherical domain: the volume centroid sum R^3 z / sum R^3 of the

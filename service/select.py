@@ -28,7 +28,8 @@ the cheapest; among the models the lowest estimated cost wins.
 Cost, in seconds on one thread at the committed throughputs (not this machine's probe), so that the
 same case picks the same model at submission and again in the worker: SPH, particles
 (``solver.estimate``) x steps (``solver.cost.steps`` of the model built at a resolution of at most
-``BUILD_PARTICLES`` particles, scaled as 1/h to the candidate's) x ``SPH_PARTICLE_STEP_S``, plus
+``BUILD_PARTICLES`` particles, scaled as 1/h to the candidate's) x ``SPH_PARTICLE_STEP_S`` (RK4) x the
+candidate integrator's right-hand sides per step over RK4's, plus
 the 1-D stage of a remap; 1-D, ``solver.cost.one_d_wall_time``; fits and ODEs, rows x
 ``service.checks.TIER_ROW_S``.
 
@@ -45,7 +46,7 @@ import cases
 from cases.free_field import free_field_errors
 from cases.schema import DEFAULT_PARTICLES_PER_RADIUS, SPH_MAX_PER_RADIUS
 
-# benchmarks/throughput.txt: 9.4-10.4 us a particle-step on one thread of the shared machine
+# benchmarks/throughput.txt: 9.4-10.4 us an RK4 particle-step on one thread of the shared machine
 SPH_PARTICLE_STEP_S = 1.0e-5
 ONE_D_MAX_PER_RADIUS = 5000.0  # the schema's resolution.particles_per_radius maximum
 STEP = 2.0 ** 0.25  # the ladder's ratio between tried resolutions
@@ -134,7 +135,8 @@ def cost_s(case) -> float:
     if case.model == "1d":
         return cost.one_d_wall_time(mass, case.resolution.particles_per_radius, case.time.t_end, case.water.c0)
     steps_h, t0 = steps_per_h(case)
-    seconds = estimate(case)["n_particles"] * steps_h / (case.resolution.h_factor * spacing(case)) * SPH_PARTICLE_STEP_S
+    seconds = (estimate(case)["n_particles"] * steps_h / (case.resolution.h_factor * spacing(case)) * SPH_PARTICLE_STEP_S
+               * cost.RHS_PER_STEP[case.integrator()] / cost.RHS_PER_STEP["rk4"])
     if case.initial.remap is not None:  # its 1-D stage, up to the time the SPH starts
         seconds += cost.one_d_wall_time(mass, case.initial.remap.cells_per_radius, t0, case.water.c0)
     return seconds

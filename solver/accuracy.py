@@ -160,9 +160,10 @@ def band(case) -> dict:
     differs = [k for k, v in SHOCK_NUMERICS.items() if _get(case, k) != v]
     if remap is not None and (abs(remap.radius / R0 - REMAP_RADIUS) > 0.1 * REMAP_RADIUS or remap.cells_per_radius != REMAP_CELLS):
         differs.append("initial.remap")
-    if remap is not None and case.time.integrator != "rk4":
+    integrator = case.integrator()
+    if remap is not None and integrator != "rk4":
         differs.append("time.integrator (the remap is measured with rk4)")
-    ladder = LADDERS["sph-shock-remap" if remap is not None else {"rk4": "sph-shock", "pc": "sph-shock-pc"}[case.time.integrator]]
+    ladder = LADDERS["sph-shock-remap" if remap is not None else {"rk4": "sph-shock", "pc": "sph-shock-pc"}[integrator]]
     if differs:
         return _answer(case, ladder, n, {}, [f"measured for the library case's numerics only; this case sets "
                                              f"{', '.join(differs)} otherwise"] + notes)

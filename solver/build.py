@@ -157,6 +157,7 @@ def build(case) -> Model:
         "charge_density": [float(rho[bubble == k][0]) for k in range(len(case.charges))],
         "symmetry_factor": 1.0 if math.isnan(z_m) else 2.0,
         "water_eos": "tait" if kinds[index["water"]] == eos.TAIT else "mie-gruneisen",
+        "integrator": case.integrator(),
     }
     c_water = case.water.c0
     if kinds[index["water"]] == eos.TAIT:

@@ -46,6 +46,7 @@ PROBE_STEPS = 5
 # The probes: library cases made small and short, each at two resolutions (the shock about 4 000
 # and 15 000 fluid particles, the bubble in its far-field sphere about 1 800 and 6 300), so that
 # a step's cost a + b N is measured with its fixed part a.
+RHS_PER_STEP = {"rk4": 4, "pc": 2}  # right-hand-side evaluations per step of each integrator (solver/step.py)
 PROBES = {
     "shock": ("shock-tnt-8.3kg", {"domain.r_max": 1.0, "domain.z_min": -1.0, "domain.z_max": 1.0, "time.t_end": 1.0e-3},
               "resolution.particles_per_radius", (5, 10)),
@@ -206,5 +207,5 @@ def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None
 def wall_time(model, steps_: float) -> float | None:
     """Seconds the stepping of a built model will take: steps x (a + b N), ``step_cost`` (None
     where that is not measured yet)."""
-    cost = step_cost(kind(model.case), model.case.time.integrator)
+    cost = step_cost(kind(model.case), model.case.integrator())
     return None if cost is None else steps_ * (cost[0] + cost[1] * model.parts.n)

@@ -1,16 +1,16 @@
-"""One time step: right-hand-side evaluations and the two integrators (method.md §9).
+"""One time step: right-hand-side evaluations and the two integrators (docs/method.md §10).
 
 ``Stepper.evaluate(y)`` runs one evaluation of the right-hand side on the state rows ``y``:
 EOS refresh, mirrors, extended arrays, neighbour lists, wall states, pass 1 (renormalisation) and
-pass 2 (rates). ``Stepper.step()`` advances the model by one step:
+pass 2 (rates). ``Stepper.step()`` advances the model by one step with ``Case.integrator()``:
 
-* ``rk4`` (default, the delta+-SPH reference scheme): the classical four-stage Runge-Kutta;
-* ``pc``: a two-stage predictor-corrector (explicit midpoint), half the cost per step.
+* ``rk4``: the classical four-stage Runge-Kutta (the delta+-SPH reference scheme), for gas
+  bubbles and a remap;
+* ``pc``: a two-stage predictor-corrector (explicit midpoint), half the right-hand sides, for a
+  charge, whose shock errors it gives as RK4 does (benchmarks/integrator.txt).
 
 After the full step: axis reflections (counted), particle shifting (method.md §4), sponge
-relaxation (§6), and the blow-up check. RK4 is the default: the predictor-corrector halves the
-right-hand sides, but its bubble collapse is further from Keller-Miksis (benchmarks/integrator.txt,
-docs/method.md §10).
+relaxation (§6), and the blow-up check.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ class Stepper:
             delta=num.delta, alpha=num.alpha, beta=num.beta, heating=num.viscous_heating,
             gravity=model.gravity, p_b=self.p_b, r_axis=0.5 * model.dx, interface=bool(case.bubbles))
         self.cfl = case.time.cfl
-        self.integrator = case.time.integrator
+        self.integrator = case.integrator()
         self.phase = np.zeros(model.parts.n, np.int64)
         self.sponge_walls = np.array([w in model.sponge["walls"] for w in ("outer", "bottom", "top")])
         self.dt_first = model.info.get("dt_first", math.nan)
