@@ -23,7 +23,8 @@ from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema, field_validat
 import cases
 from service import checks, series
 from service.estimator import EstimatorUnavailable
-from service.jobs import TERMINAL, IdempotencyConflict, Job, JobNotFound, JobTable
+from service.job import TERMINAL, Job, JobNotFound
+from service.jobs import IdempotencyConflict, JobTable
 from service.problems import Problem, quoted
 from service.settings import Settings
 

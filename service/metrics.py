@@ -12,7 +12,7 @@ from prometheus_client import CollectorRegistry
 from prometheus_client.core import GaugeMetricFamily, HistogramMetricFamily
 from prometheus_fastapi_instrumentator import Instrumentator
 
-from service.jobs import TERMINAL
+from service.job import TERMINAL
 
 # Run durations, s: a fast tier's milliseconds to an SPH run's day.
 BUCKETS = (0.1, 0.5, 1.0, 5.0, 15.0, 60.0, 300.0, 1800.0, 3600.0, 6 * 3600.0, 24 * 3600.0)

@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
-from service.jobs import FAILURES, STATUSES
+from service.job import FAILURES, STATUSES
 
 Status = Literal[STATUSES]  # type: ignore[valid-type]
 

@@ -34,7 +34,8 @@ from pydantic import BaseModel, ConfigDict, Field
 import cases
 from service import models, series
 from service.core import Service
-from service.jobs import STATUSES, TERMINAL, BadCursor, Job, JobNotFound
+from service.cursors import BadCursor
+from service.job import STATUSES, TERMINAL, Job, JobNotFound
 from service.problems import Problem, problem_responses
 
 SPEC = "http://www.opengis.net/spec/ogcapi-processes-1/1.0/conf/"

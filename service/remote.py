@@ -19,7 +19,7 @@ from fastapi import APIRouter, Depends, Path, Request, Response
 import store
 from service import models, series
 from service.core import RunId, Service
-from service.jobs import Job
+from service.job import Job
 from service.problems import Problem, problem_responses
 
 KEY = r"^[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*$"

@@ -168,7 +168,7 @@ class Eta:
 @dataclass
 class Outcome:
     """How a job ended: ``status`` (a terminal status), ``message``, ``summary`` (the run's),
-    ``failure`` (service.jobs.FAILURES; None unless failed) and the ``warnings`` of its results
+    ``failure`` (service.job.FAILURES; None unless failed) and the ``warnings`` of its results
     (None when it wrote none)."""
 
     status: str

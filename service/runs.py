@@ -13,7 +13,9 @@ from pydantic import Field
 import cases
 from service import models, series
 from service.core import RunId, RunRequest, Service, job_json, request_case, run_terms
-from service.jobs import STATUSES, TERMINAL, BadCursor, Job, JobFinished
+from service.cursors import BadCursor
+from service.job import STATUSES, TERMINAL, Job
+from service.jobs import JobFinished
 from service.problems import Problem, problem_responses, quoted
 
 Group = Literal["gauges", "bubbles", "diagnostics"]

@@ -26,7 +26,7 @@ from pydantic import BaseModel, Field
 
 from service import models, series
 from service.core import RunRequest, Service, given_as, request_case
-from service.jobs import STATUSES, TERMINAL, Job, JobNotFound
+from service.job import STATUSES, TERMINAL, Job, JobNotFound
 from service.problems import Problem, problem_responses
 
 MAX_POINTS = 1000

@@ -25,7 +25,8 @@ import uuid
 from pathlib import Path
 
 from service import lifetime
-from service.jobs import Job, JobTable
+from service.job import Job
+from service.jobs import JobTable
 from service.runner import INFRASTRUCTURE, CancelRequested, Eta, Outcome, execute_job
 from service.settings import LEASE_S, Settings
 

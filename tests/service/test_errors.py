@@ -14,7 +14,7 @@ import uvicorn
 
 from service.app import create_app
 from service.checks import assess
-from service.jobs import encode_cursor
+from service.cursors import encode_cursor
 from service.settings import Settings
 from tests.service.conftest import QUICK, wait_for
 

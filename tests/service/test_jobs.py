@@ -5,14 +5,9 @@ import time
 
 import pytest
 
-from service.jobs import (
-    MAX_ATTEMPTS,
-    BadCursor,
-    IdempotencyConflict,
-    JobFinished,
-    JobNotFound,
-    JobTable,
-)
+from service.cursors import BadCursor
+from service.job import MAX_ATTEMPTS, JobNotFound
+from service.jobs import IdempotencyConflict, JobFinished, JobTable
 
 CASE = {"name": "c", "model": "empirical"}
 
