@@ -43,6 +43,10 @@ for. Kinetic energy is kept by a split and reduced by a merge (the relative moti
 lost, a perfectly inelastic collision). P-10's mass-weighted merge density makes the merged
 volume m/rho slightly smaller than m1/rho1 + m2/rho2, by w1 w2 (eps1 - eps2)^2 of it to second
 order (w = mass fractions, eps = relative density deviations): 0.25 % for partners 10 % apart.
+
+The kernels are serial: they loop over the particles that cross a threshold in a step, a handful,
+where a parallel loop costs more to start than it saves and compiles several times slower
+(benchmarks/cold_start.txt).
 """
 
 from __future__ import annotations
@@ -51,7 +55,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from cases.schema import VAS_DAUGHTER_DENSITY_LIMIT
 from solver import eos, rates
@@ -148,7 +152,7 @@ def apply(parts: Particles, s_idx: np.ndarray, pairs: np.ndarray, stage, h: floa
     )
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def pressure_gradient(idx, ext, ptr, nbr, l00, l01, l10, l11, h):
     """<grad p>^L_i = L_i sum_j (p_j - p_i) grad_i W_ij V_j for the particles ``idx`` (P-10 with
     the renormalised operator of P-3), over all neighbours within 2h (real, mirror, wall)."""
@@ -156,7 +160,7 @@ def pressure_gradient(idx, ext, ptr, nbr, l00, l01, l10, l11, h):
     gr = np.empty(k)
     gz = np.empty(k)
     r2max = 4.0 * h * h
-    for q in prange(k):
+    for q in range(k):
         i = idx[q]
         ax = 0.0
         az = 0.0
@@ -175,7 +179,7 @@ def pressure_gradient(idx, ext, ptr, nbr, l00, l01, l10, l11, h):
     return gr, gz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def daughters(idx, y, m, mat, gpr, gpz, mat_kind, mat_par, z_mirror, limit):
     """The four daughters of each mother ``idx[q]`` (P-10, module docstring): state rows (6, 4k),
     masses, pressures and sound speeds, daughters of mother q at columns 4q .. 4q + 3."""
@@ -185,7 +189,7 @@ def daughters(idx, y, m, mat, gpr, gpz, mat_kind, mat_par, z_mirror, limit):
     pd = np.empty(4 * k)
     cd = np.empty(4 * k)
     plane = not np.isnan(z_mirror)
-    for q in prange(k):
+    for q in range(k):
         i = idx[q]
         kind = mat_kind[mat[i]]
         par = mat_par[mat[i]]
@@ -214,14 +218,14 @@ def daughters(idx, y, m, mat, gpr, gpz, mat_kind, mat_par, z_mirror, limit):
     return yd, md, pd, cd
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def merge_partners(cand, n, ext, ptr, nbr, bubble, busy, m, y, h, v_max):
     """For each merge candidate, the nearest real particle of the same bubble within 2h that is
     not ``busy`` (splitting) and whose merge with the candidate gives an area below ``v_max``;
     -1 where there is none."""
     out = np.full(cand.shape[0], -1, np.int64)
     r2max = 4.0 * h * h
-    for q in prange(cand.shape[0]):
+    for q in range(cand.shape[0]):
         i = cand[q]
         best = r2max
         for s in range(ptr[i], ptr[i + 1]):
@@ -260,11 +264,11 @@ def claim_pairs(cand, partner, n):
     return pairs[:k]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def merge(pairs, y, m, p, c, mat, mat_kind, mat_par):
     """Merge each pair (i, j) into slot i (P-10): mass-weighted r, z, u, rho, e; m = m_i + m_j;
     p = EOS(rho, e). Slot j is left for the caller to drop."""
-    for q in prange(pairs.shape[0]):
+    for q in range(pairs.shape[0]):
         i, j = pairs[q, 0], pairs[q, 1]
         mm = m[i] + m[j]
         wi = m[i] / mm
