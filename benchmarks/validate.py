@@ -18,6 +18,7 @@ are upper bounds; particle-steps are the machine-independent cost). The figure p
 against wall time per configuration with the Pareto front (the rows no other row beats in both)
 marked; the report lists that front. Runs are added with ``shock_convergence.py run``; this script
 never runs the SPH itself. Bubbles: benchmarks/validate_bubble.py (the runs of ``bubble_single.py run``).
+What the scene-driven assembly saves: benchmarks/assembly_savings.py (its committed .txt and paper_domain.txt).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+import assembly_savings
 import pareto
 import shock_convergence as sc
 import validate_bubble as vb
@@ -147,7 +149,7 @@ def markdown(rows: list[dict], ladder: list[dict], peaks: dict, bubbles: list[di
                 orders = ", ".join(f"{q} {math.log2(abs(a['err']['eq1'][q]) / abs(b['err']['eq1'][q])):.2f}"
                                    for q in QUANTITIES if a["err"]["eq1"][q] and b["err"]["eq1"][q])
                 L.append(f"* {c} {a['ppr']:g} → {b['ppr']:g}: {orders}")
-    L += ["", *vb.markdown(bubbles)]
+    L += ["", *vb.markdown(bubbles), *assembly_savings.markdown()]
     return "\n".join(L)
 
 
