@@ -14,6 +14,7 @@ import numpy as np
 
 import store
 from service import cli
+from service.cli import words
 from service.settings import Settings
 from service.worker import work
 from tests.service.conftest import SPH, SPH_ROWS, TOKEN, sph_compiled, token_server, wait_for  # noqa: F401 (fixtures)
@@ -222,7 +223,7 @@ def test_progress_says_what_it_waits_for(tmp_path, capsys, monkeypatch):
     assert "building the model" in bar and "compiling kernels (first run only, up to ~1.5 min)" in bar
     assert "elapsed, ETA" in bar and "t = 0.001 s, step 1001" in bar
     assert "particles" not in bar and "elapsed," in bar and "| ," not in bar
-    assert cli.progress_words(1e-4, {"step": 3, "n_particles": 4418}, eta=65) == "ETA 1:05, t = 0.0001 s, step 3, 4418 particles"
+    assert words.progress_words(1e-4, {"step": 3, "n_particles": 4418}, eta=65) == "ETA 1:05, t = 0.0001 s, step 3, 4418 particles"
 
 
 def test_serve_prints_its_url(token_server):
