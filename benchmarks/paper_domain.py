@@ -5,14 +5,16 @@ against the auto-sized domain, at 10 particles per charge radius.
     python benchmarks/paper_domain.py report   # benchmarks/paper_domain.txt
 
 ``run`` runs ``shock-tnt-8.3kg`` as the library ships it (the paper's domain: r <= 6 m,
--5 <= z <= 5 m, walls, 10 per radius, RK4, to 1 ms) and keeps its 1 m gauge history, particles,
-steps and wall time in benchmarks/data/paper_domain.npz (its overpressure, as shock_convergence keeps it). ``report`` sets it beside the committed
-auto-domain run of the same numerics and resolution (benchmarks/data/shock_convergence/
-riemann-ppr10.npz: the smallest domain no reflection reaches the gauges from before t_end, with
-the z = 0 mirror plane) and the converged 1-D solution (shock_convergence.finest): particles,
-steps, particle-steps, wall time, and at 1 m on the equator the peak, arrival, decay time and the
-impulse over [arrival, 1 ms] (the paper case ends at 1 ms, before the 5 theta window of
-shock_convergence closes). No reflection reaches the 1 m gauge of either domain before 1 ms, so
+-5 <= z <= 5 m, walls, 10 per radius, its integrator, to 1 ms) and keeps its 1 m gauge history
+(its overpressure, as shock_convergence keeps it), particles, steps, integrator, wall time and
+the part of it spent in ``Stepper.step`` in benchmarks/data/paper_domain.npz. ``report`` sets it
+beside the committed auto-domain run of the same numerics, integrator and resolution
+(benchmarks/data/shock_convergence/riemann[-pc]-ppr10.npz: the smallest domain no reflection
+reaches the gauges from before t_end, with the z = 0 mirror plane) and the converged 1-D solution
+(shock_convergence.finest): particles, steps, particle-steps, wall time, and at 1 m on the
+equator the peak, arrival, decay time and the impulse over [arrival, 1 ms] (the paper case ends
+at 1 ms, before the 5 theta window of shock_convergence closes); and the whole run's throughput
+against that of its steps alone (what the run loop's outputs cost beside the physics). No reflection reaches the 1 m gauge of either domain before 1 ms, so
 any difference between them is the lattice's (the auto domain's mirror plane and extent), not
 the physics.
 """
@@ -30,10 +32,12 @@ import provenance
 import shock_convergence as sc
 import solver
 from solver.sink import MemorySink
+from solver.step import Stepper
 
 HERE = Path(__file__).parent
 DATA = HERE / "data" / "paper_domain.npz"
-AUTO = HERE / "data" / "shock_convergence" / "riemann-ppr10.npz"
+AUTO = {"rk4": HERE / "data" / "shock_convergence" / "riemann-ppr10.npz",
+        "pc": HERE / "data" / "shock_convergence" / "riemann-pc-ppr10.npz"}
 T_IMPULSE = 1.0e-3  # s, the end of the common impulse window
 
 
@@ -42,12 +46,25 @@ def run() -> None:
     model = solver.build(case)
     n_start = model.parts.n
     sink = MemorySink()
+    stepping = [0.0]
+    step = Stepper.step
+
+    def timed_step(self, *args, **kw):
+        t = time.perf_counter()
+        try:
+            return step(self, *args, **kw)
+        finally:
+            stepping[0] += time.perf_counter() - t
+
+    Stepper.step = timed_step
     t0 = time.perf_counter()
     solver.run(model, sink)
     wall = time.perf_counter() - t0
+    Stepper.step = step
     t, p = sink.series("gauges", "pressure")
-    np.savez_compressed(DATA, t=t, p=p[:, 0] - model.p_ref, wall=wall, steps=model.step, n=model.parts.n, n_start=n_start,
-             **{k: str(v) for k, v in provenance.record().items()})
+    np.savez_compressed(DATA, t=t, p=p[:, 0] - model.p_ref, wall=wall, stepping=stepping[0], steps=model.step,
+                        n=model.parts.n, n_start=n_start, integrator=model.info["integrator"],
+                        **{k: str(v) for k, v in provenance.record().items()})
 
 
 def measures(t: np.ndarray, p: np.ndarray) -> dict:
@@ -62,11 +79,12 @@ def report() -> None:
     fine = sc.finest()
     ref = measures(fine["t"], fine["p"][:, 0])
     rows = []
-    for name, path in (("paper domain 10 m x 6 m", DATA), ("auto domain", AUTO)):
+    integrator = str(np.load(DATA)["integrator"])
+    for name, path in (("paper domain 10 m x 6 m", DATA), ("auto domain", AUTO[integrator])):
         d = np.load(path)
         p = d["p"] if d["p"].ndim == 1 else d["p"][:, 0]
         rows.append((name, d, measures(d["t"], p)))
-    L = [__doc__.split("\n\n")[0].replace("\n", " "), "",
+    L = [__doc__.split("\n\n")[0].replace("\n", " ") + f" Integrator: {integrator}.", "",
          f"{'domain':>24} {'particles':>10} {'steps':>6} {'M p-steps':>10} {'wall s':>8} {'threads':>7} | "
          f"{'peak MPa':>9} {'arrival ms':>10} {'theta ms':>9} {'impulse Pa s':>12} | ran at"]
     for name, d, m in rows:
@@ -84,7 +102,10 @@ def report() -> None:
           "case to 1 ms; wall times on the shared 2-core machine)",
           "against the converged 1-D solution: " + "; ".join(
               f"{name}: " + ", ".join(f"{q} {100 * (m[q] / ref[q] - 1):+.1f} %" for q in ("peak", "impulse"))
-              for name, _, m in rows), ""]
+              for name, _, m in rows),
+          f"the paper case's whole run {float(dp['n']) * int(dp['steps']) / float(dp['wall']) / 1e6:.3f} M particle-steps/s "
+          f"against {float(dp['n']) * int(dp['steps']) / float(dp['stepping']) / 1e6:.3f} in its steps alone "
+          f"({float(dp['stepping']):.0f} of its {float(dp['wall']):.0f} s; particles at the end)", ""]
     L.append(__doc__)
     (HERE / "paper_domain.txt").write_text("\n".join(L))
     print("\n".join(L[:10]))
