@@ -45,8 +45,10 @@ def rows(case) -> dict[str, tuple[float, int]]:
     more rows than an integer can be turned into a float for). Every model writes gauge rows at
     ``output.gauge_dt``; all but the empirical fits bubble rows (a charge's products count as a
     bubble), and all but the fits and the bubble ODEs diagnostics at ``output.diagnostics_dt``."""
+    from solver.sink import TIME_RTOL  # (only ``assess`` calls this, where the solver is imported)
+
     out, t_end = {}, case.time.t_end
-    samples = math.floor(t_end / case.output.gauge_dt * (1 + 1e-12)) + 1.0
+    samples = math.floor(t_end / case.output.gauge_dt * (1 + TIME_RTOL)) + 1.0
     bodies = len(case.bubbles) + len(case.charges)
     diagnostics_dt = case.output.diagnostics_dt or 10.0 * case.output.gauge_dt
     out["gauges"] = (samples, len(case.gauges))
