@@ -12,8 +12,6 @@ import pytest
 import solver
 from solver import eos
 
-from solver_setup import water_model
-
 # Resolution: the kernel operators are dispersive, so an under-resolved pulse loses peak amplitude
 # on top of the 1/R spreading. Measured (delta = alpha = 0, no shifting): R p'_max between 3 and 6
 # sigma fell by 19 % at sigma/dx = 6 and 13 % at 8; between 2 and 4 sigma by 2.8 % at
@@ -24,7 +22,7 @@ EPS = 1.0e-4  # density amplitude: linear acoustics (p' ~ 0.2 MPa)
 R1, R2 = 2 * SIGMA, 4 * SIGMA
 
 
-def pulse_model(extra=None, t_end=(R2 + 0.5 * SIGMA) / 1480.0, gauges=None, size="auto"):
+def pulse_model(water_model, extra=None, t_end=(R2 + 0.5 * SIGMA) / 1480.0, gauges=None, size="auto"):
     """Water model with the Gaussian pulse at the origin; by default the auto domain (mirror plane
     z = 0) with gauges on the equator ('eq') and on the axis ('ax') at R1 and R2."""
     gauges = gauges or [
@@ -50,8 +48,8 @@ def peak(t, p):
 
 
 @pytest.fixture(scope="module")
-def pulse_run():
-    model = pulse_model()
+def pulse_run(water_model):
+    model = pulse_model(water_model)
     sink = solver.MemorySink()
     solver.run(model, sink)
     t, p = sink.series("gauges", "pressure")

@@ -8,7 +8,15 @@ from solver import ghosts, rates
 from solver.kernel import f, w
 from solver.step import Stepper
 
-from solver_setup import BOX, water_model
+# the water box at dx = 1 cm whose lattice, axis mirrors and walls the operators are checked on
+BOX = {
+    "domain.r_max": 0.3,
+    "domain.z_min": -0.3,
+    "domain.z_max": 0.3,
+    "resolution.dx": 0.01,
+    "time.t_end": 1e-4,
+    "gauges.0.r": 0.1,
+}
 
 
 def lattice_moments(hf):
@@ -38,18 +46,18 @@ def test_kernel_moments_converge_on_a_lattice():
     assert errs[2][0] < 2e-3 and errs[2][1] < 1e-3
 
 
-def _stage(overrides=None):
+def _stage(water_model, overrides=None):
     model = water_model({**BOX, **(overrides or {})})
     st = Stepper(model)
     s = st.stage(model.parts.y)
     return model, st, s
 
 
-def test_renormalisation_is_isotropic_on_the_lattice_and_corrects_the_first_moment():
+def test_renormalisation_is_isotropic_on_the_lattice_and_corrects_the_first_moment(water_model):
     """Inside the lattice L = -I / m with m the lattice first moment (L = I up to the kernel's
     quadrature error); next to the axis (with mirrors) and next to walls L differs from I/m, and
     L M = I holds by construction wherever the matrix was invertible."""
-    model, st, s = _stage()
+    model, st, s = _stage(water_model)
     g, nfb = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
     l00, l01 = g[rates.L00], g[rates.L01]
     l11 = g[rates.L11]
@@ -66,12 +74,12 @@ def test_renormalisation_is_isotropic_on_the_lattice_and_corrects_the_first_mome
     np.testing.assert_allclose(l01[: s.n][bulk], 0.0, atol=1e-10)
 
 
-def test_corrected_divergence_exact_for_linear_velocity_near_axis_and_walls():
+def test_corrected_divergence_exact_for_linear_velocity_near_axis_and_walls(water_model):
     """With u = (a r, b z + c) -- odd u_r is what the axis mirrors carry -- and the same field on
     the wall particles, <div u> + u_r / r = 2a + b exactly (P-2 hoop term + P-3 operator), for every
     particle, those next to the axis and to the walls included: drho/dt = -rho (2a + b) with a
     uniform density (no delta-term contribution)."""
-    model, st, s = _stage({"numerics.delta": 0.0, "numerics.alpha": 0.0})
+    model, st, s = _stage(water_model, {"numerics.delta": 0.0, "numerics.alpha": 0.0})
     a, b, c = 3.0, -1.5, 0.7
     P = model.parts
     y = P.y.copy()
@@ -92,10 +100,10 @@ def test_corrected_divergence_exact_for_linear_velocity_near_axis_and_walls():
     assert near_axis.sum() > 50 and near_wall.sum() > 100
 
 
-def test_corrected_density_gradient_exact_for_linear_fields():
+def test_corrected_density_gradient_exact_for_linear_fields(water_model):
     """<grad rho> = L sum (rho_j - rho_i) grad W V is exact for rho = rho0 + c z next to the axis
     (mirrors copy rho, which is even in r) and for rho = rho0 + b r + c z away from the axis."""
-    model, st, s = _stage()
+    model, st, s = _stage(water_model)
     P = model.parts
     for b, c, where in ((0.0, 40.0, P.r < 2 * model.h), (25.0, 40.0, P.r > 2 * model.h)):
         y = P.y.copy()

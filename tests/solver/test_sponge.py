@@ -16,8 +16,6 @@ import cases
 import solver
 from solver import farfield
 
-from solver_setup import water_model
-
 # a small closed water box with a sponge on its outer wall only
 BOX_SPONGE = {"domain.r_max": 0.2, "domain.z_min": -0.2, "domain.z_max": 0.2, "domain.walls": ["outer"],
               "resolution.dx": 0.01, "domain.sponge": 0.05, "time.t_end": 1e-5, "gauges.0.r": 0.05}
@@ -32,7 +30,7 @@ T_END = 6.5e-4  # the wall reflection reaches the gauge at (0.5 + 0.3)/c = 5.4e-
 T_REFLECTION = (0.6 - 2 * SIGMA) / 1480.0
 
 
-def run(over):
+def run(water_model, over):
     model = water_model({"resolution.dx": DX, "time.t_end": T_END, "gauges": [GAUGE],
                          "output.gauge_dt": 1.0e-6, **over})
     P = model.parts
@@ -45,11 +43,11 @@ def run(over):
     return t, p[:, 0] - model.p_ref
 
 
-def test_sponge_reflects_less_than_five_percent():
+def test_sponge_reflects_less_than_five_percent(water_model):
     box = {"domain.r_max": 0.5, "domain.z_min": 0.0, "domain.mirror_z": 0.0, "domain.z_max": 0.7,
            "domain.walls": ["outer", "top"]}
-    t, p_box = run(box)
-    t_ref, p_free = run({"domain.size": "auto"})
+    t, p_box = run(water_model, box)
+    t_ref, p_free = run(water_model, {"domain.size": "auto"})
     assert np.array_equal(t, t_ref)
     incident = np.max(np.abs(p_free))
     late = t >= T_REFLECTION
@@ -59,7 +57,7 @@ def test_sponge_reflects_less_than_five_percent():
     # plane at the wall's distance would return (gauge distance 0.2 m) / (image distance 0.8 m) =
     # 0.25 of the incident peak by spherical spreading; the cylindrical wall focuses a little
     # (measured 0.34), so 0.2 marks a wall that reflects
-    t, p_hard = run({**box, "domain.sponge": 0.0})
+    t, p_hard = run(water_model, {**box, "domain.sponge": 0.0})
     assert np.max(np.abs(p_hard - p_free)[late]) / incident > 0.2
 
 
@@ -85,7 +83,7 @@ def test_far_field_sponge_needs_a_pressure_release_sponge():
         cases.load("bubble-single", {"domain.shape": "box", "domain.sponge_velocity": True, "domain.sponge_far_field": True})
 
 
-def test_sponge_relaxes_to_the_far_field_target():
+def test_sponge_relaxes_to_the_far_field_target(water_model):
     """With an amplitude A the sponge's ambient state is p_inf + A / |x - x_c| (motion.sponge):
     after a relaxation much longer than 1/sigma every water particle deep in the layer has that
     pressure, and the particles outside the layer are untouched."""

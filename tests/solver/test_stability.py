@@ -7,8 +7,6 @@ import pytest
 import cases
 import solver
 
-from solver_setup import water_model
-
 # The box of the bubble cases before they moved to the far-field sphere: walls all round, a 15 mm
 # pressure-release sponge relaxing towards the far field.
 BUBBLE_BOX = {"domain.shape": "box", "domain.sponge": 0.015, "domain.sponge_velocity": False,
@@ -18,7 +16,7 @@ TINY_SHOCK = {"resolution.particles_per_radius": 3, "domain.size": "auto", "time
               "gauges.0.r": 0.5}
 
 
-def test_hydrostatic_column_stays_at_rest():
+def test_hydrostatic_column_stays_at_rest(water_model):
     """A 0.5 m water column (Tait, artificial c0 = 30 m/s, gravity on) in a closed box stays at the
     hydrostatic state p = p_ref - rho g z over 20 acoustic times H/c0: the mean pressure error is
     below 1 % of the hydrostatic head rho g H and velocities stay below 1 % of sqrt(g H)."""
@@ -37,7 +35,7 @@ def test_hydrostatic_column_stays_at_rest():
     assert np.max(np.hypot(P.ur, P.uz)) < 0.01 * np.sqrt(model.gravity * H)
 
 
-def test_noise_on_the_lattice_at_ambient_pressure_does_not_grow():
+def test_noise_on_the_lattice_at_ambient_pressure_does_not_grow(water_model):
     """The square lattice at uniform ambient pressure (1.1e5 Pa, no gravity) is a stable state:
     random velocities of 1e-5 m/s do not grow over 0.1 s (3 acoustic times of the 0.5 m column).
     With the absolute pressure in the L2 gradient sum the lattice was shear-unstable (largest

@@ -1,12 +1,13 @@
-"""Helpers for solver tests: small water-only models built from a case."""
+"""Shared set-ups of the solver tests, as fixtures."""
 
 import numpy as np
+import pytest
 
 import cases
 import solver
 
 
-def water_model(overrides: dict, base: str = "shock-tnt-8.3kg"):
+def _water_model(overrides: dict, base: str = "shock-tnt-8.3kg"):
     """Model of the library case ``base`` with ``overrides``, every particle turned into water at
     the ambient (or hydrostatic) state: a quiet box in which a test sets up its own field."""
     case = cases.load(base, overrides)
@@ -26,11 +27,8 @@ def water_model(overrides: dict, base: str = "shock-tnt-8.3kg"):
     return model
 
 
-BOX = {
-    "domain.r_max": 0.3,
-    "domain.z_min": -0.3,
-    "domain.z_max": 0.3,
-    "resolution.dx": 0.01,
-    "time.t_end": 1e-4,
-    "gauges.0.r": 0.1,
-}
+@pytest.fixture(scope="session")
+def water_model():
+    """``water_model(overrides, base="shock-tnt-8.3kg")``: a quiet water-only model of a library
+    case (``_water_model``), for the tests that set up their own field in it."""
+    return _water_model
