@@ -17,7 +17,7 @@ from service import cli
 from service.cli import words
 from service.settings import Settings
 from service.worker import work
-from tests.service.conftest import SPH, SPH_ROWS, TOKEN, sph_compiled, token_server, wait_for  # noqa: F401 (fixtures)
+from tests.servers import SPH, SPH_ROWS, TOKEN, wait_for
 
 AXISPH = str(Path(sys.executable).with_name("axisph"))
 EMPIRICAL = ["--set", "model=empirical"]

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.service.conftest import QUICK
+from tests.servers import QUICK
 
 # The 1-D tier at 100 cells per radius to 2 ms: a few seconds of stepping (in few kernel calls,
 # each reporting progress: while the active window of cells is small, the first covers most steps).

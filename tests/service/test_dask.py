@@ -11,7 +11,7 @@ from service import cli
 from service.executors import DaskExecutor
 from service.jobs import JobTable
 from service.settings import Settings
-from tests.service.conftest import SPH, SPH_ROWS, wait_for
+from tests.servers import SPH, SPH_ROWS, wait_for
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ from service.app import create_app
 from service.checks import assess
 from service.cursors import encode_cursor
 from service.settings import Settings
-from tests.service.conftest import QUICK, wait_for
+from tests.servers import QUICK, wait_for
 
 PROBLEM = "application/problem+json"
 

@@ -8,7 +8,7 @@ from datetime import datetime
 
 import pytest
 
-from tests.service.conftest import QUICK, Server, wait_for
+from tests.servers import QUICK, Server, wait_for
 
 RETENTION_S = 4.0
 TTL_S = 1.0

@@ -15,7 +15,7 @@ import psutil
 
 import store
 from service.runner import BUILDING, COMPILING
-from tests.service.conftest import SPH, Server, wait_for
+from tests.servers import SPH, Server, wait_for
 
 RUNS, READS, AT_ONCE = 10, 1000, 4
 # An empirical run that takes a moment to write: 10 001 rows in blocks of 1000, each block a

@@ -11,7 +11,7 @@ import numpy as np
 from prometheus_client.parser import text_string_to_metric_families
 
 import store
-from tests.service.conftest import QUICK, SPH, SPH_ROWS, wait_for
+from tests.servers import QUICK, SPH, SPH_ROWS, wait_for
 
 # Run in another process: open one group of a run's store over HTTP with nothing but xarray.
 OPEN = """
@@ -84,8 +84,8 @@ def test_a_finished_run_opens_lazily_with_plain_xarray(shared_server):
 
 
 def test_a_running_run_shows_its_committed_rows(shared_server, sph_compiled):
-    """The small SPH case of conftest: the only model that writes its rows while it runs (the fast
-    tiers write theirs at the end), committed at each of its frequent checkpoints."""
+    """The small SPH case of tests/servers.py: the only model that writes its rows while it runs
+    (the fast tiers write theirs at the end), committed at each of its frequent checkpoints."""
     server = shared_server
     run_id = server.client.post("/runs", json=SPH).json()["id"]
     results = server.data / "runs" / run_id / store.RESULTS

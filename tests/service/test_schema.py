@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from schemathesis import GenerationMode
 
-from tests.service.conftest import QUICK
+from tests.servers import QUICK
 
 SINGLE = 700  # single requests
 SEQUENCES, STEPS = 60, 6  # stateful: at most SEQUENCES x STEPS more

@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 import store
-from tests.service.conftest import QUICK, sse_events
+from tests.servers import QUICK, sse_events
 
 PROBLEM = "application/problem+json"
 

@@ -11,7 +11,7 @@ import numpy as np
 
 import store
 from service.jobs import JobTable
-from tests.service.conftest import SPH, SPH_ROWS, Server, sse_events, wait_for
+from tests.servers import SPH, SPH_ROWS, Server, sse_events, wait_for
 
 
 def test_cancel_and_kill(token_server):

@@ -7,7 +7,7 @@ import numpy as np
 import xarray as xr
 
 import store
-from tests.service.conftest import wait_for
+from tests.servers import wait_for
 from tests.service.test_server import cf_check, read_netcdf
 
 SWEEP = {"case": "shock-tnt-8.3kg", "set": {"model": "empirical"},

@@ -8,7 +8,7 @@ import store
 from service.jobs import JobTable
 from service.settings import Settings
 from service.worker import run_claimed, work
-from tests.service.conftest import QUICK, SPH
+from tests.servers import QUICK, SPH
 
 
 def test_blow_up_fails_at_once_with_the_solvers_message(tmp_path, sph_compiled):

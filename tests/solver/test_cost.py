@@ -9,7 +9,6 @@ import pytest
 import cases
 from solver import MemorySink, accuracy, cost, run
 from solver.build import build
-from tests.service.conftest import sph_compiled  # noqa: F401 (fixture: the probe runs once the kernels are compiled)
 
 BENCHMARKS = Path(__file__).parents[2] / "benchmarks"
 

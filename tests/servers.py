@@ -1,4 +1,6 @@
-"""A real ``axisph serve`` process on 127.0.0.1, started and stopped by the tests."""
+"""A real ``axisph serve`` process on 127.0.0.1 for the tests (``Server``), the runs they submit
+to it (``QUICK``, ``SPH``) and the waits on it; the servers themselves are the session fixtures of
+``tests/conftest.py``."""
 
 import json
 import os
@@ -10,7 +12,6 @@ import time
 from pathlib import Path
 
 import httpx
-import pytest
 
 AXISPH = str(Path(sys.executable).with_name("axisph"))
 
@@ -40,18 +41,7 @@ SPH = {
 SPH_ROWS = 1001
 
 
-@pytest.fixture(scope="session")
-def sph_compiled():
-    """Compile (or load from Numba's cache) the SPH kernels once, in this process, so that the
-    workers started by the tests load them from the cache instead of compiling them each."""
-    import cases
-    import solver
-
-    case = cases.load(SPH["case"], SPH["set"] | {"time.max_steps": 2})
-    try:
-        solver.run(solver.build(case), solver.MemorySink())
-    except solver.SolverError:
-        pass  # max_steps reached: every kernel has run
+TOKEN = "a-secret-token"
 
 
 def wait_for(predicate, timeout=300.0, what=""):
@@ -137,26 +127,3 @@ class Server:
                 os.killpg(self.process.pid, signal.SIGKILL)  # the server and its workers
                 self.process.wait()
         self.log.close()
-
-
-@pytest.fixture(scope="session")
-def shared_server(tmp_path_factory):
-    """One open server (no token, 2 workers, at most 8 000 particles) for the tests that only
-    add runs of their own to it. The limit lies above the SPH tank run (~4 400 particles) and
-    below the library bubble cases as shipped (9 600-12 200 particles, minutes each), so
-    that the schema fuzz's plain submissions of those are refused instead of holding a worker
-    while the other tests wait for theirs."""
-    server = Server(tmp_path_factory.mktemp("shared") / "data", "--workers", "2", "--max-particles", "8000")
-    yield server
-    server.stop()
-
-
-TOKEN = "a-secret-token"
-
-
-@pytest.fixture(scope="session")
-def token_server(tmp_path_factory, sph_compiled):
-    """A server that wants ``TOKEN`` (its client sends it), 2 workers, 3 s leases."""
-    server = Server(tmp_path_factory.mktemp("token") / "data", "--workers", "2", "--lease", "3", token=TOKEN)
-    yield server
-    server.stop()
