@@ -7,7 +7,7 @@ import time
 
 import httpx
 
-from tests.service.test_server import cf_check, read_netcdf
+from tests.netcdf_checks import cf_check, read_netcdf
 
 OGC_REL = "http://www.opengis.net/def/rel/ogc/1.0/"
 CORE = "http://www.opengis.net/spec/ogcapi-processes-1/1.0/conf/core"

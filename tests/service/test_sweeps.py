@@ -7,8 +7,8 @@ import numpy as np
 import xarray as xr
 
 import store
+from tests.netcdf_checks import cf_check, read_netcdf
 from tests.servers import wait_for
-from tests.service.test_server import cf_check, read_netcdf
 
 SWEEP = {"case": "shock-tnt-8.3kg", "set": {"model": "empirical"},
          "vary": {"charges.0.mass": [1.0, 8.3], "gauges.0.r": [1.0, 2.0]}}
