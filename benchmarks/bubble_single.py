@@ -86,6 +86,8 @@ def runs() -> dict[str, dict]:
         for alpha in alphas:
             out[f"sphere-4-{water}-a{alpha:g}"] = {"dx": DX, "treatment": "sphere", "distance": 4, "water": water,
                                                    "alpha": alpha}
+    # the resolution ladder of the row nearest to physical water
+    out["sphere-4-mg-a0.005-0.8mm"] = {"dx": 0.8e-3, "treatment": "sphere", "distance": 4, "water": "mg", "alpha": 0.005}
     return out
 
 
