@@ -215,10 +215,10 @@ def ghost_copy(n, kind, src, sr, sz, g, l_wall):
 
 
 @njit(cache=True, parallel=True, fastmath=FAST)
-def rates(n, ext, ph, kind, ptr, nbr, g, h, prm):
+def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
     """Pass 2: time derivatives of the state rows (r, z, u_r, u_z, rho, e) of the real
     particles (P-2), as one (6, n) array; G from pass 1, ``prm`` a Params bundle (module
-    docstring for every term)."""
+    docstring for every term); zero where ``skip`` (the quiet particles, solver/quiet.py)."""
     x, y, vx, vy, d, pe, ce, va = ext[X], ext[Z], ext[VX], ext[VZ], ext[RHO], ext[P], ext[C], ext[V]
     l00, l01, l10, l11, gx, gz = g[L00], g[L01], g[L10], g[L11], g[DRR], g[DRZ]
     urr, urz, uzr, uzz = g[URR], g[URZ], g[UZR], g[UZZ]
@@ -226,6 +226,9 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm):
     out = np.empty((6, n))
     r2max = 4.0 * h * h
     for i in prange(n):
+        if skip[i]:
+            out[:, i] = 0.0
+            continue
         g00 = g01 = g10 = g11 = 0.0  # sum (u_j - u_i)_a (grad W)_b V_j
         sx = sz = 0.0  # sum grad W V_j
         px = pz = 0.0  # sum (p_j - p_b) L_j grad W V_j

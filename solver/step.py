@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from solver import farfield, ghosts, kernel, motion, neighbours, probes, rates, vas
+from solver import farfield, ghosts, kernel, motion, neighbours, probes, quiet, rates, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, method.md §4)
@@ -80,6 +80,10 @@ class Stepper:
         self.dt_first = model.info.get("dt_first", math.nan)
         self.last_stage: Stage | None = None
         self.n_l_fallback = 0
+        # a charge's wave running into still water (solver/quiet.py); not with gravity, whose
+        # uniform state is no steady one, nor with bubbles, where all the water moves at once
+        self.quiet = bool(case.charges) and model.gravity == 0.0
+        self.n_quiet = 0
         self.n_rebuilds = 0
         self.vas = vas.Params.of(model, self.h)
         self.boundary = farfield.Boundary(model) if model.sphere else None
@@ -141,7 +145,9 @@ class Stepper:
         if self.boundary is not None:
             self.boundary.lattice_rows(g, self.l_wall)
         rates.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, self.l_wall)
-        out = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, self.h, prm)
+        skip = quiet.quiet(s.n, s.ext, s.ptr, s.nbr, quiet.TOL) if self.quiet else np.zeros(s.n, np.bool_)
+        self.n_quiet = int(skip.sum())
+        out = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, self.h, prm, skip)
         if self.boundary is not None:
             self.boundary.freeze(out)
         return out

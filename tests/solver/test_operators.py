@@ -93,7 +93,8 @@ def test_corrected_divergence_exact_for_linear_velocity_near_axis_and_walls(wate
     s.ext[ghosts.RHO, walls] = 1000.0
     g, _ = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
     rates.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, st.l_wall)
-    k = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, model.h, st.params._replace(p_b=0.0))
+    k = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, model.h, st.params._replace(p_b=0.0),
+                    np.zeros(s.n, np.bool_))
     np.testing.assert_allclose(k[4] / y[4], -(2 * a + b), rtol=1e-9)
     near_axis = y[0] < 2 * model.h
     near_wall = (y[0] > model.box[0] - 2 * model.h) | (y[1] > model.box[2] - 2 * model.h) | (y[1] < model.box[1] + 2 * model.h)
