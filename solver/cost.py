@@ -191,6 +191,9 @@ def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None
         for level in levels:
             model = build(cases.load(name, {**overrides, field: level, "time.integrator": integrator}))
             stepper = Stepper(model)
+            # every particle's full cost: the probe's first steps would skip the still water
+            # (solver/quiet.py) that the wave fills in most runs by t_end
+            stepper.quiet = False
             stepper.step(math.inf)
             times = []
             for _ in range(PROBE_STEPS):
