@@ -13,7 +13,8 @@ every repetition, so that both see the same load on a shared machine):
   grad W_ij V_j) over the step's own neighbour lists and extended arrays: the yardstick of what
   one right-hand side of the simplest SPH costs on this machine;
 * ``full``: STEPS calls of ``Stepper.step`` (EOS, mirrors, walls, neighbour-list rebuilds, two
-  physics passes per right-hand side, RK4's four, shifting, sponge, VAS).
+  physics passes per right-hand side, RK4's four, shifting, sponge, VAS), with every particle
+  computed (no quiet particles skipped: the cost per particle of water the wave has reached).
 
 ``ratio`` = (right-hand sides per second of the full step) / (bare passes per second): 1 means a
 full right-hand side with all its physics costs what the bare pass does. Per kernel (timers of
@@ -95,6 +96,7 @@ def one_size(target: int, timers: Timers) -> dict:
     case = cases.load("shock-tnt-8.3kg", {"resolution.particles_per_radius": ppr, "domain.size": "auto",
                                           "time.integrator": "rk4"})
     st = Stepper(solver.build(case))
+    st.quiet = False  # every particle's cost: these first steps are mostly still water (solver/quiet.py)
     for threads in THREADS:
         numba.set_num_threads(threads)
         st.step(1.0)
