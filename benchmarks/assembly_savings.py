@@ -58,10 +58,10 @@ def left_out(model, st) -> list[str]:
     out = [f"water EOS {model.info['water_eos']} (build.materials: 'auto' is Mie-Grueneisen with a charge, "
            f"Tait without; the case says '{case.water.eos}')",
            "JWL products " + ("in" if case.charges else "left out (no charge; build.materials)")]
-    out.append("bubble interface continuation (rates.renormalise/rates.rates, Params.interface = bool(case.bubbles) "
+    out.append("bubble interface continuation (gradients.renormalise/rates.rates, Params.interface = bool(case.bubbles) "
                "in Stepper.__init__; vas.Params.same_phase): " + ("on" if prm.interface else "left out, and with it pass "
                                                           "1's same-phase L_s, pressure gradients and interface distances"))
-    out.append("velocity gradient in pass 1 (rates.renormalise grad_u or interface): "
+    out.append("velocity gradient in pass 1 (gradients.renormalise grad_u or interface): "
                + ("computed" if prm.interface or prm.scheme == rates.RIEMANN else "left out"))
     if not math.isnan(model.z_mirror):
         out.append(f"mirror plane z = {model.z_mirror:g}: the half below it left out (domain.mirror_plane: one body, "

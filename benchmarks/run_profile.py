@@ -38,7 +38,7 @@ HERE = Path(__file__).parent
 ROOT = HERE.parent
 
 CATEGORIES = {
-    "physics passes": ["solver.rates:rates", "solver.rates:renormalise", "solver.rates:ghost_copy"],
+    "physics passes": ["solver.rates:rates", "solver.gradients:renormalise", "solver.gradients:ghost_copy"],
     "EOS": ["solver.motion:refresh_eos"],
     "mirrors, walls": ["solver.ghosts:mirror_sources", "solver.ghosts:layout", "solver.ghosts:fill",
                        "solver.ghosts:wall_state"],

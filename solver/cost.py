@@ -163,14 +163,14 @@ _MEASURED: dict[tuple[str, str], tuple[float, float]] = {}
 
 
 def kernels_cached() -> bool:
-    """Whether Numba's cache holds the step's largest kernels (``solver.rates``), so that a probe
+    """Whether Numba's cache holds the step's largest kernels (the two passes), so that a probe
     loads them in seconds; on a machine that has not compiled them the probe would take the
     minute of compiling that the first run spends anyway."""
     import os
 
-    from solver import rates
+    from solver import gradients, rates
 
-    return all(os.path.exists(f._cache._cache_file._index_path) for f in (rates.rates, rates.renormalise))
+    return all(os.path.exists(f._cache._cache_file._index_path) for f in (rates.rates, gradients.renormalise))
 
 
 def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None:

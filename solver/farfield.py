@@ -160,7 +160,7 @@ class Boundary:
         rates[2:, self.idx] = 0.0
 
     def lattice_rows(self, g: np.ndarray, l_wall: float) -> None:
-        """The layer's rows of pass 1 (solver/rates.py): L of a full lattice, no density or velocity
+        """The layer's rows of pass 1 (solver/gradients.py): L of a full lattice, no density or velocity
         gradient (the field varies on the scale of the bubble, not of h); set before the mirrors
         copy them."""
         g[:, self.idx] = 0.0

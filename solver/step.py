@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from solver import farfield, ghosts, kernel, motion, neighbours, probes, quiet, rates, vas
+from solver import farfield, ghosts, gradients, kernel, motion, neighbours, probes, quiet, rates, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, method.md §4)
@@ -139,12 +139,12 @@ class Stepper:
         """Time derivatives of the state rows (r, z, ur, uz, rho, e) (P-2, P-3)."""
         s = self.stage(y, sound)
         prm = self.params
-        g, nfb = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, self.h, prm.scheme == rates.RIEMANN,
+        g, nfb = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, self.h, prm.scheme == rates.RIEMANN,
                                    prm.interface)
         self.n_l_fallback = int(nfb)
         if self.boundary is not None:
             self.boundary.lattice_rows(g, self.l_wall)
-        rates.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, self.l_wall)
+        gradients.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, self.l_wall)
         skip = quiet.quiet(s.n, s.ext, s.ptr, s.nbr, quiet.TOL) if self.quiet else np.zeros(s.n, np.bool_)
         self.n_quiet = int(skip.sum())
         out = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, self.h, prm, skip)

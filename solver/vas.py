@@ -9,8 +9,8 @@ on the state after shifting and sponge, with V = m / (2 pi r rho) (P-9) and V0 =
   u_d = u_m, e_d = e_m, same material and bubble,
   p_d = p_m + <grad p>^L_m . (x_d - x_m) with P-10's operator <grad p>^L_m = L_m sum_j (p_j - p_m)
   grad_m W_mj V_j (the difference form of P-3, exact for a linear field), rho_d = EOS^-1(p_d, e_m).
-  In a bubble scene the sum runs over the mother's own phase with that phase's L (rates.py pass 1
-  in its interface mode, rows PGR, PGZ): the water's pressure next to a bubble is not the gas's
+  In a bubble scene the sum runs over the mother's own phase with that phase's L (pass 1,
+  solver/gradients.py, in its interface mode, rows PGR, PGZ): the water's pressure next to a bubble is not the gas's
   field, and with it in the sum a split at the interface changed the bubble's volume sum m/rho.
   Two guards, both documented choices of this project:
   - a_r = min(a, r_m/2) (and a_z = min(a, (z_m - z_mirror)/2) next to a symmetry plane): no
@@ -58,7 +58,7 @@ import numpy as np
 from numba import njit
 
 from cases.schema import VAS_DAUGHTER_DENSITY_LIMIT
-from solver import eos, rates
+from solver import eos, gradients
 from solver.ghosts import P, RHO, V, X, Z
 from solver.kernel import f
 from solver.model import Model, Particles
@@ -133,12 +133,12 @@ def apply(parts: Particles, s_idx: np.ndarray, pairs: np.ndarray, stage, h: floa
     out = Particles(y=y[:, keep], m=m[keep], p=p[keep], c=c[keep], mat=parts.mat[keep], bubble=parts.bubble[keep])
     if s_idx.size == 0:
         return out
-    g, _ = rates.renormalise(stage.n, stage.ext, stage.ph, stage.kind, stage.ptr, stage.nbr, h, False, same_phase)
+    g, _ = gradients.renormalise(stage.n, stage.ext, stage.ph, stage.kind, stage.ptr, stage.nbr, h, False, same_phase)
     if same_phase:
-        gpr, gpz = g[rates.PGR, s_idx], g[rates.PGZ, s_idx]
+        gpr, gpz = g[gradients.PGR, s_idx], g[gradients.PGZ, s_idx]
     else:
-        gpr, gpz = pressure_gradient(s_idx, stage.ext, stage.ptr, stage.nbr, g[rates.L00], g[rates.L01],
-                                     g[rates.L10], g[rates.L11], h)
+        gpr, gpz = pressure_gradient(s_idx, stage.ext, stage.ptr, stage.nbr, g[gradients.L00], g[gradients.L01],
+                                     g[gradients.L10], g[gradients.L11], h)
     yd, md, pd, cd = daughters(s_idx, parts.y, parts.m, parts.mat, gpr, gpz, mat_kind, mat_par, z_mirror,
                                VAS_DAUGHTER_DENSITY_LIMIT)
     four = np.repeat(s_idx, 4)

@@ -4,7 +4,7 @@ wall particles of the solver in place."""
 import numpy as np
 import pytest
 
-from solver import ghosts, rates
+from solver import ghosts, gradients, rates
 from solver.kernel import f, w
 from solver.step import Stepper
 
@@ -58,9 +58,9 @@ def test_renormalisation_is_isotropic_on_the_lattice_and_corrects_the_first_mome
     quadrature error); next to the axis (with mirrors) and next to walls L differs from I/m, and
     L M = I holds by construction wherever the matrix was invertible."""
     model, st, s = _stage(water_model)
-    g, nfb = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
-    l00, l01 = g[rates.L00], g[rates.L01]
-    l11 = g[rates.L11]
+    g, nfb = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
+    l00, l01 = g[gradients.L00], g[gradients.L01]
+    l11 = g[gradients.L11]
     assert nfb == 0
     hf = model.h / model.dx
     _, _, m_x, _ = lattice_moments(hf)
@@ -91,8 +91,8 @@ def test_corrected_divergence_exact_for_linear_velocity_near_axis_and_walls(wate
     s.ext[ghosts.VX, walls] = a * s.ext[ghosts.X, walls]
     s.ext[ghosts.VZ, walls] = b * s.ext[ghosts.Z, walls] + c
     s.ext[ghosts.RHO, walls] = 1000.0
-    g, _ = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
-    rates.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, st.l_wall)
+    g, _ = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
+    gradients.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, st.l_wall)
     k = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, model.h, st.params._replace(p_b=0.0),
                     np.zeros(s.n, np.bool_))
     np.testing.assert_allclose(k[4] / y[4], -(2 * a + b), rtol=1e-9)
@@ -110,8 +110,8 @@ def test_corrected_density_gradient_exact_for_linear_fields(water_model):
         y = P.y.copy()
         y[4] = 1000.0 + b * y[0] + c * y[1]
         s = st.stage(y)
-        g, _ = rates.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
-        gx, gz = g[rates.DRR], g[rates.DRZ]
+        g, _ = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, False, False)
+        gx, gz = g[gradients.DRR], g[gradients.DRZ]
         # walls are excluded from the delta-term gradient, so judge particles whose support is
         # free of walls
         r_max, z_min, z_max = model.box
