@@ -208,7 +208,8 @@ class Bubble(_Strict):
     """A gas bubble on the axis (bubble stage, polytropic gas P-8)."""
 
     name: str | None = Field(None, min_length=1, max_length=64)
-    radius: float = Field(gt=0.0, le=100.0, description="initial radius, m")
+    # 1 um: a cavitation nucleus; below it the spacing of a resolved bubble underflows
+    radius: float = Field(ge=1.0e-6, le=100.0, description="initial radius, m (1 um to 100 m)")
     pressure: float = Field(gt=0.0, le=1.0e10, description="initial gas pressure, Pa")
     density: float = Field(1.0, gt=0.0, le=2000.0, description="initial gas density, kg/m^3")
     gamma: float = Field(1.25, gt=1.0, le=3.0, description="polytropic exponent")
