@@ -200,7 +200,8 @@ class Charge(_Strict):
     """A spherical charge on the axis (shock stage, JWL detonation products)."""
 
     explosive: Literal["TNT"] = "TNT"
-    mass: float = Field(gt=0.0, le=1.0e5, description="charge mass, kg")
+    # 1 mg: below it the charge radius underflows (at 5e-324 kg to exactly 0)
+    mass: float = Field(ge=1.0e-6, le=1.0e5, description="charge mass, kg (1 mg to 100 t)")
     z: float = Field(0.0, ge=-1.0e3, le=1.0e3, description="centre on the axis, m")
 
 

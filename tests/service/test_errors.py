@@ -105,6 +105,8 @@ BAD_POSTS = [
     ("a denormal bubble radius (its spacing underflowed to 0 in the estimate)",
      json.dumps({"case": "bubble-single", "set": {"bubbles.0.radius": 5e-324}}), 422, "invalid-case",
      "set.bubbles.0.radius"),
+    ("a denormal charge mass (its radius underflowed to 0)", json.dumps(_set(**{"charges.0.mass": 5e-324})), 422,
+     "invalid-case", "set.charges.0.mass"),
     ("malformed JSON", '{"case": "shock-tnt-8.3kg", "set": {', 422, "invalid-request", "body"),
     ("an unknown key", json.dumps({"case": "shock-tnt-8.3kg", "sett": {}}), 422, "invalid-request", "sett"),
     ("a 1 MB case name", json.dumps({"case": "x" * 10**6}), 422, "invalid-request", "case"),
