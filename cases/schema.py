@@ -407,9 +407,9 @@ class Case(_Strict):
     def integrator(self) -> str:
         """The time integrator the case runs with: ``time.integrator``, or for ``auto`` the
         predictor-corrector for a charge, whose shock ladder it gives with the errors of RK4 within
-        the gauges' spread at half the right-hand sides, and RK4 for gas bubbles, whose collapse it
-        takes deeper, and for a remap, measured with RK4 only (benchmarks/integrator.txt,
-        docs/method.md §10)."""
+        the gauges' spread at half the right-hand sides, and RK4 for gas bubbles, until the
+        predictor-corrector is checked through a finer collapse and the pairs' rebound, and for a
+        remap, measured with RK4 only (benchmarks/integrator.txt, docs/method.md §10)."""
         if self.time.integrator != "auto":
             return self.time.integrator
         return "pc" if self.charges and self.initial.remap is None else "rk4"
