@@ -407,8 +407,8 @@ class Case(_Strict):
     def integrator(self) -> str:
         """The time integrator the case runs with: ``time.integrator``, or for ``auto`` the
         predictor-corrector for a charge, whose shock ladder it gives with the errors of RK4 within
-        the gauges' spread at half the right-hand sides, and RK4 for gas bubbles, until the
-        predictor-corrector is checked through a finer collapse and the pairs' rebound, and for a
+        the gauges' spread at half the right-hand sides, and RK4 for gas bubbles, where the
+        largest particle pressure of a pair's rebound still differs between the two, and for a
         remap, measured with RK4 only (benchmarks/integrator.txt, docs/method.md §10)."""
         if self.time.integrator != "auto":
             return self.time.integrator
