@@ -67,6 +67,15 @@ def test_fuzz_no_server_error_no_reset(shared_server):
 
     Sequences.run(settings=settings(max_examples=SEQUENCES, stateful_step_count=STEPS, deadline=None,
                                     suppress_health_check=list(HealthCheck), database=None))
+    # a random run can leave an operation out (GET /conformance once in 1113 requests): each one
+    # left out is then called on its own, so that every operation is fuzzed in every run
+    for method, path in sorted({(op.ok().method.upper(), op.ok().path) for op in schema.get_all_operations()} - seen):
+        @given(case=schema[path][method].as_strategy())
+        @settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+        def missed(case):
+            call(case)
+
+        missed()
     elapsed = time.monotonic() - start
     total = sum(statuses.values())
     print(f"fuzz: {total} requests ({singles} single, {total - singles} in sequences) in {elapsed:.0f} s, "
