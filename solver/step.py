@@ -83,7 +83,6 @@ class Stepper:
         # a charge's wave running into still water (solver/quiet.py); not with gravity, whose
         # uniform state is no steady one, nor with bubbles, where all the water moves at once
         self.quiet = bool(case.charges) and model.gravity == 0.0
-        self.n_quiet = 0
         self.n_rebuilds = 0
         self.vas = vas.Params.of(model, self.h)
         self.boundary = farfield.Boundary(model) if model.sphere else None
@@ -146,7 +145,6 @@ class Stepper:
             self.boundary.lattice_rows(g, self.l_wall)
         gradients.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, self.l_wall)
         skip = quiet.quiet(s.n, s.ext, s.ptr, s.nbr, quiet.TOL) if self.quiet else np.zeros(s.n, np.bool_)
-        self.n_quiet = int(skip.sum())
         out = rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, self.h, prm, skip)
         if self.boundary is not None:
             self.boundary.freeze(out)
