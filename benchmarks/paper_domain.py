@@ -29,6 +29,7 @@ import numpy as np
 
 import cases
 import provenance
+from run_profile import Timers
 import shock_convergence as sc
 import solver
 from solver.sink import MemorySink
@@ -46,23 +47,15 @@ def run() -> None:
     model = solver.build(case)
     n_start = model.parts.n
     sink = MemorySink()
-    stepping = [0.0]
+    timers = Timers()
     step = Stepper.step
-
-    def timed_step(self, *args, **kw):
-        t = time.perf_counter()
-        try:
-            return step(self, *args, **kw)
-        finally:
-            stepping[0] += time.perf_counter() - t
-
-    Stepper.step = timed_step
+    Stepper.step = timers.wrap("step", step)
     t0 = time.perf_counter()
     solver.run(model, sink)
     wall = time.perf_counter() - t0
     Stepper.step = step
     t, p = sink.series("gauges", "pressure")
-    np.savez_compressed(DATA, t=t, p=p[:, 0] - model.p_ref, wall=wall, stepping=stepping[0], steps=model.step,
+    np.savez_compressed(DATA, t=t, p=p[:, 0] - model.p_ref, wall=wall, stepping=timers.own["step"], steps=model.step,
                         n=model.parts.n, n_start=n_start, integrator=model.info["integrator"],
                         **{k: str(v) for k, v in provenance.record().items()})
 
