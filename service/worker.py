@@ -9,7 +9,10 @@ A cancel acts within a second in every phase. The lease thread reads the job's c
 every ``POLL_S``; a running solver sees it at its next chunk of steps (``runner`` phases: about
 half a second), and a job in a phase that does not poll (building the model, compiling kernels)
 is interrupted in the worker's main thread: the lease sends it ``SIGUSR1``, whose handler raises
-``runner.CancelRequested`` while such a phase lasts.
+``runner.CancelRequested`` while such a phase lasts. A handler that runs inside a callback from C
+(llvmlite's object cache calls back into Python while Numba compiles) has its exception dropped by
+the interpreter, which reports it to ``sys.unraisablehook``: the lease's hook then re-arms the
+handler and the lease thread signals again at its next poll, until one raise gets through.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import os
 import signal
 import socket
 import sqlite3
+import sys
 import threading
 import time
 import uuid
@@ -74,6 +78,7 @@ class Lease:
         self._main = threading.current_thread() is threading.main_thread()
         if self._main:
             self._previous = signal.signal(signal.SIGUSR1, self._on_signal)
+            self._previous_hook, sys.unraisablehook = sys.unraisablehook, self._on_unraisable
         self._thread = threading.Thread(target=self._beat, name=f"lease-{job.id}", daemon=True)
         self._thread.start()
 
@@ -82,9 +87,9 @@ class Lease:
     def _answer(self, answer: bool | None) -> None:
         if answer is None:
             self.lost = True
-        elif answer and not self.cancel:
+        elif answer:
             self.cancel = True
-            if self._main:
+            if self._main and self._interruptible and not self.interrupted:  # (again, after a dropped raise)
                 signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
 
     def _write(self) -> None:
@@ -119,6 +124,12 @@ class Lease:
             self.interrupted = True
             raise CancelRequested(f"run {self.job_id} cancelled")
 
+    def _on_unraisable(self, unraisable) -> None:
+        if isinstance(unraisable.exc_value, CancelRequested):
+            self.interrupted = False  # dropped in a callback from C: the next signal raises again
+        else:
+            self._previous_hook(unraisable)
+
     def phase(self, text: str | None) -> None:
         """``runner`` phases: a phase that does not poll can be interrupted, and is shown."""
         self._interruptible = text is not None
@@ -143,6 +154,7 @@ class Lease:
         self._thread.join()
         if self._main:  # (not back to the default action, which ends the process, for a late signal)
             signal.signal(signal.SIGUSR1, self._previous if self._previous != signal.SIG_DFL else signal.SIG_IGN)
+            sys.unraisablehook = self._previous_hook
         if self._pending is not None and not self.lost:
             self._write()
 

@@ -1,13 +1,20 @@
 """How a worker ends a job: the solver's verdict fails it at once, an infrastructure failure
-queues it again."""
+queues it again, and a cancel in a phase that does not poll acts even when its first raise is
+dropped inside a callback from C."""
 
+import ctypes
+import ctypes.util
 import threading
+import time
+
+import pytest
 
 import cases
 import store
 from service.jobs import JobTable
+from service.runner import COMPILING, CancelRequested
 from service.settings import Settings
-from service.worker import run_claimed, work
+from service.worker import POLL_S, Lease, run_claimed, work
 from tests.servers import QUICK, SPH
 
 
@@ -37,3 +44,37 @@ def test_infrastructure_failure_is_retried(tmp_path):
     work(settings, once=True)
     done = table.get(job.id)
     assert done.status == "successful" and done.attempts == 2
+
+
+def test_a_cancel_dropped_in_a_callback_from_c_is_raised_again(tmp_path):
+    """As llvmlite's object cache does while Numba compiles, libc's qsort calls back into Python:
+    the cancel's signal arrives during the callback, whose raise the interpreter drops. The
+    cancel must still end the phase, within a second."""
+    table = JobTable(tmp_path / "jobs.sqlite")
+    case = cases.load(QUICK["case"], QUICK["set"])
+    table.submit(case.model_dump(mode="json"), cases.case_hash(case))
+    lease = Lease(table, table.claim("w", 10), "w", 10, threading.Event())
+    dropped = []
+    compare = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)
+
+    @compare
+    def slow_compare(a, b):
+        if not dropped:  # the first call waits in Python for the lease thread's signal
+            dropped.append(True)
+            time.sleep(3 * POLL_S)
+        return 0
+
+    qsort = ctypes.CDLL(ctypes.util.find_library("c")).qsort
+    items = (ctypes.c_int * 2)(2, 1)
+    try:
+        lease.phase(COMPILING)
+        table.cancel(lease.job_id)
+        start = time.monotonic()
+        with pytest.raises(CancelRequested):
+            qsort(items, 2, ctypes.sizeof(ctypes.c_int), slow_compare)
+            assert lease.cancel and not lease.interrupted  # it was raised, and dropped
+            while time.monotonic() - start < 5.0:
+                time.sleep(0.01)  # a Python phase that does not poll
+        assert time.monotonic() - start < 1.0
+    finally:
+        lease.close()
