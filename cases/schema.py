@@ -290,6 +290,13 @@ class Numerics(_Strict):
         "momentum and the continuity equation (riemann; delta and alpha are then unused), solver/rates.py",
     )
     alpha: float = Field(0.02, ge=0.0, le=5.0, description="artificial viscosity alpha")
+    alpha_switch: bool = Field(
+        False,
+        description="delta and monaghan only: each pair's alpha is alpha_min + (alpha - alpha_min) xi, xi = D^2 / "
+        "(D^2 + |S|^2) of the velocity divergence D and traceless strain rate S (1 in pure compression, 0 in a flow "
+        "without compression such as the water around a pulsating bubble; solver/gradients.py)",
+    )
+    alpha_min: float = Field(0.0, ge=0.0, le=5.0, description="the alpha where the switch is 0 (alpha_switch only)")
     beta: float = Field(0.0, ge=0.0, le=10.0, description="Monaghan beta (monaghan form only)")
     limiter: Literal["van-albada", "minmod", "none", "first-order"] = Field(
         "van-albada",
@@ -309,6 +316,14 @@ class Numerics(_Strict):
     )
     shifting: bool = True
     vas: VAS = Field(default_factory=VAS)
+
+    @field_validator("alpha_min")
+    @classmethod
+    def _below_alpha(cls, value: float, info) -> float:
+        alpha = info.data.get("alpha")
+        if alpha is not None and value > alpha:
+            raise ValueError(f"must not exceed numerics.alpha ({alpha}): it is the floor of the switched alpha")
+        return value
 
 
 class Case(_Strict):

@@ -24,9 +24,11 @@ DET_MIN = 1.0e-2  # |det M| below this (M = I on a full lattice) -> L = I; see m
 FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 # Rows of the gradient array G of pass 1: the renormalisation matrix L, the corrected density
-# gradient, and the corrected velocity gradient d u_a / d x_b (only with the Riemann dissipation).
-L00, L01, L10, L11, DRR, DRZ, URR, URZ, UZR, UZZ, DIST, PGR, PGZ = range(13)
-NGRAD = 13
+# gradient, the corrected velocity gradient d u_a / d x_b (only with the Riemann dissipation or
+# in a bubble scene), the distance to the interface, the same-phase pressure gradient, and the
+# viscosity switch (``compression_switch``).
+L00, L01, L10, L11, DRR, DRZ, URR, URZ, UZR, UZZ, DIST, PGR, PGZ, XI = range(14)
+NGRAD = 14
 
 
 @njit(cache=True, parallel=True, fastmath=FAST)
@@ -107,10 +109,31 @@ def renormalise(n, ext, ph, kind, ptr, nbr, h, grad_u, interface):
     return g, fallback.sum()
 
 
+@njit(cache=True, parallel=True, fastmath=FAST)
+def compression_switch(n, ext, g, r_axis):
+    """The viscosity switch XI of the real particles (docs/method.md §4) from the corrected
+    velocity gradient: xi = D^2 / (D^2 + |S|^2), D = du_r/dr + du_z/dz + u_r/r the divergence
+    and S the traceless strain rate (S_rr, S_zz, S_tt = the diagonal minus D/3, S_rz the
+    symmetric shear), after the shock limiter of Cullen & Dehnen (MNRAS 2010). It is 1 in pure
+    compression (a shock, the gas of a collapsing bubble), about 0.6 in a plane acoustic wave,
+    and 0 in a flow without compression such as the water around a pulsating bubble, where a
+    constant alpha acts as a viscosity of order alpha h c / 10 on the radial strain and damps the
+    collapse. Near the axis (r < r_axis) u_r/r is taken as its limit du_r/dr."""
+    x, vx = ext[X], ext[VX]
+    for i in prange(n):
+        hoop = vx[i] / x[i] if x[i] >= r_axis else g[URR, i]
+        div = g[URR, i] + g[UZZ, i] + hoop
+        third = div / 3.0
+        shear = 0.5 * (g[URZ, i] + g[UZR, i])
+        strain = (g[URR, i] - third) ** 2 + (g[UZZ, i] - third) ** 2 + (hoop - third) ** 2 + 2.0 * shear * shear
+        total = div * div + strain
+        g[XI, i] = div * div / total if total > 0.0 else 0.0
+
+
 @njit(cache=True)
 def ghost_copy(n, kind, src, sr, sz, g, l_wall):
     """Mirrors take the reflected rows of G of their source (L -> S L S, grad rho -> S grad rho,
-    grad u -> S grad u S with S = diag(s_r, s_z)); walls L = l_wall I (module docstring)."""
+    grad u -> S grad u S with S = diag(s_r, s_z)); walls L = l_wall I and XI = 0 (module docstring)."""
     for i in range(n, kind.shape[0]):
         if kind[i] == WALL:
             g[L00, i] = l_wall
@@ -120,5 +143,5 @@ def ghost_copy(n, kind, src, sr, sz, g, l_wall):
             s = sr[i] * sz[i]
             for row, sign in ((L00, 1.0), (L01, s), (L10, s), (L11, 1.0), (DRR, sr[i]), (DRZ, sz[i]),
                               (URR, 1.0), (URZ, s), (UZR, s), (UZZ, 1.0), (DIST, 1.0),
-                              (PGR, sr[i]), (PGZ, sz[i])):
+                              (PGR, sr[i]), (PGZ, sz[i]), (XI, 1.0)):
                 g[row, i] = sign * g[row, k]

@@ -18,6 +18,8 @@ Two neighbour passes per evaluation, both gathers over the real particles: pass 
      psi_ij = 2 (rho_j - rho_i)(x_j - x_i)/|x_ij|^2 - (<grad rho>_i + <grad rho>_j);
      Pi_i = sum_j (2 rho_j/(rho_i + rho_j)) alpha h cbar_ij pi_ij grad_i W_ij V_j,
      pi_ij = (u_j - u_i).(x_j - x_i)/|x_ij|^2 (every pair).
+     With ``Params.switch`` alpha is the pair's alpha_min + (alpha - alpha_min)(xi_i + xi_j)/2,
+     xi the compression switch of ``gradients.compression_switch`` (a wall neighbour takes xi_i).
    * MONAGHAN: the same D; Pi_ij = alpha cbar mu_ij - beta mu_ij^2 for approaching pairs,
      mu_ij = h (u_i - u_j).(x_i - x_j)/(|x_ij|^2 + 0.01 h^2).
    * RIEMANN: the dissipative parts of the pair's linearised Riemann state (Zhang, Hu & Adams,
@@ -57,7 +59,7 @@ from numba import njit, prange
 
 from solver.eos import BUBBLE_GAS
 from solver.ghosts import RHO, VX, VZ, WALL, C, P, V, X, Z
-from solver.gradients import DIST, DRR, DRZ, FAST, L00, L01, L10, L11, PGR, PGZ, URR, URZ, UZR, UZZ
+from solver.gradients import DIST, DRR, DRZ, FAST, L00, L01, L10, L11, PGR, PGZ, URR, URZ, UZR, UZZ, XI
 from solver.kernel import f
 
 # Interface continuation (bubble scenes): a particle's distance to the interface is floored at
@@ -80,6 +82,8 @@ class Params(NamedTuple):
     shock_mach: float  # pair compression, in units of c, above which its density jump is first order
     delta: float  # delta-SPH density diffusion (DELTA, MONAGHAN)
     alpha: float
+    switch: bool  # alpha scaled by the compression switch (DELTA, MONAGHAN)
+    alpha_min: float  # alpha where the switch is 0
     beta: float  # Monaghan's beta
     heating: bool
     gravity: float
@@ -220,11 +224,15 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
                     psix = -2.0 * (d[j] - d[i]) * dx * inv_r2 - (gx[i] + gx[j])
                     psiz = -2.0 * (d[j] - d[i]) * dz * inv_r2 - (gz[i] + gz[j])
                     diff += cbar * (psix * wx + psiz * wz)
+                alpha = prm.alpha
+                if prm.switch:
+                    xi = 0.5 * (g[XI, i] + (g[XI, j] if kind[j] != WALL else g[XI, i]))
+                    alpha = prm.alpha_min + (prm.alpha - prm.alpha_min) * xi
                 if scheme == MONAGHAN:
                     mu = -h * vdot / (r2 + 0.01 * h * h)  # h (u_i - u_j).(x_i - x_j)/(r^2 + 0.01 h^2)
-                    visc = (prm.alpha * cbar * mu - prm.beta * mu * mu) if mu < 0.0 else 0.0
+                    visc = (alpha * cbar * mu - prm.beta * mu * mu) if mu < 0.0 else 0.0
                 else:
-                    visc = -prm.alpha * h * cbar * vdot / r2
+                    visc = -alpha * h * cbar * vdot / r2
                 visc *= 2.0 * d[j] / (d[i] + d[j])
             ax += visc * wx
             az += visc * wz

@@ -71,7 +71,8 @@ class Stepper:
         self.params = rates.Params(
             scheme={"delta": rates.DELTA, "monaghan": rates.MONAGHAN, "riemann": rates.RIEMANN}[num.viscosity],
             limiter=rates.LIMITERS[num.limiter], shock_mach=num.shock_mach,
-            delta=num.delta, alpha=num.alpha, beta=num.beta, heating=num.viscous_heating,
+            delta=num.delta, alpha=num.alpha, switch=num.alpha_switch, alpha_min=num.alpha_min, beta=num.beta,
+            heating=num.viscous_heating,
             gravity=model.gravity, p_b=self.p_b, r_axis=0.5 * model.dx, interface=bool(case.bubbles))
         self.cfl = case.time.cfl
         self.integrator = case.integrator()
@@ -138,9 +139,11 @@ class Stepper:
         """Time derivatives of the state rows (r, z, ur, uz, rho, e) (P-2, P-3)."""
         s = self.stage(y, sound)
         prm = self.params
-        g, nfb = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, self.h, prm.scheme == rates.RIEMANN,
-                                   prm.interface)
+        g, nfb = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, self.h,
+                                       prm.scheme == rates.RIEMANN or prm.switch, prm.interface)
         self.n_l_fallback = int(nfb)
+        if prm.switch:
+            gradients.compression_switch(s.n, s.ext, g, prm.r_axis)
         if self.boundary is not None:
             self.boundary.lattice_rows(g, self.l_wall)
         gradients.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, self.l_wall)

@@ -119,3 +119,60 @@ def test_corrected_density_gradient_exact_for_linear_fields(water_model):
         assert free.sum() > 30
         np.testing.assert_allclose(gx[: s.n][free], b, atol=1e-8 * 1000)
         np.testing.assert_allclose(gz[: s.n][free], c, rtol=1e-9)
+
+
+def test_compression_switch_tells_compression_from_incompressible_straining(water_model):
+    """xi = D^2/(D^2 + |S|^2) from the corrected velocity gradient: 1 for a uniform compression
+    u = -a x, 0.6 for a plane wave u_z = a z (D = a, |S|^2 = 2a^2/3), and near 0 for the sink
+    flow u = -Q x/|x|^3 of a collapsing bubble centred at the origin (D = 0, |S| = 6 Q/|x|^3 on
+    the lattice of the box's interior, away from the sink and the walls). The sink's bound is
+    the lattice error of the corrected gradient of a field whose strain varies over |x|: with
+    |x| >= 10 dx the gradient is first-order exact to a few per cent, so D/|S| < 0.05."""
+    model, st, s = _stage(water_model)
+    P = model.parts
+    r_max, z_min, z_max = model.box
+    interior = (P.r < r_max - 2 * model.h) & (P.z > z_min + 2 * model.h) & (P.z < z_max - 2 * model.h)
+    dist = np.hypot(P.r, P.z)
+    fields = {
+        "compression": (lambda r, z: (-2.0 * r, -2.0 * z), interior, 1.0, 1e-9),
+        "plane wave": (lambda r, z: (0.0 * r, 2.0 * z), interior, 0.6, 1e-9),
+        "sink": (lambda r, z: (-r / np.hypot(r, z) ** 3, -z / np.hypot(r, z) ** 3),
+                 interior & (dist > 10 * model.dx), 0.0, 0.05**2),
+    }
+    for name, (u, where, expected, tol) in fields.items():
+        y = P.y.copy()
+        y[2], y[3] = u(y[0], y[1])
+        s = st.stage(y)
+        g, _ = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, True, False)
+        gradients.compression_switch(s.n, s.ext, g, st.params.r_axis)
+        assert where.sum() > 100, name
+        np.testing.assert_allclose(g[gradients.XI, : s.n][where], expected, atol=tol, err_msg=name)
+
+
+def test_switched_viscosity_scales_alpha_by_the_switch(water_model):
+    """With numerics.alpha_switch the pair's alpha is alpha_min + (alpha - alpha_min)(xi_i + xi_j)/2.
+    In a uniaxial flow u_z = A (z - z0)^2 (curved, so that the viscosity acts) xi is 0.6 at every
+    particle, the axis mirrors' copies included, so two supports away from the walls the rates are those of the
+    constant alpha_min + 0.6 (alpha - alpha_min)."""
+    model, st, s = _stage(water_model, {"numerics.viscosity": "delta", "numerics.alpha": 0.05})
+    P = model.parts
+    y = P.y.copy()
+    y[3] = 40.0 * (y[1] - 0.1234) ** 2
+    s = st.stage(y)
+    g, _ = gradients.renormalise(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, model.h, True, False)
+    gradients.compression_switch(s.n, s.ext, g, st.params.r_axis)
+    gradients.ghost_copy(s.n, s.kind, s.src, s.sr, s.sz, g, st.l_wall)
+    quiet = np.zeros(s.n, np.bool_)
+
+    def rates_with(**prm):
+        return rates.rates(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, g, model.h, st.params._replace(**prm), quiet)
+
+    switched = rates_with(switch=True, alpha_min=0.01)
+    constant = rates_with(alpha=0.01 + 0.6 * (0.05 - 0.01))
+    r_max, z_min, z_max = model.box
+    # (the neighbours' xi too: two supports from the walls, next to which xi is not 0.6)
+    free = (P.r < r_max - 4 * model.h) & (P.z > z_min + 4 * model.h) & (P.z < z_max - 4 * model.h)
+    assert free.sum() > 100 and (P.r[free] < 2 * model.h).sum() > 10  # next to the axis too
+    visc = constant[3, free] - rates_with(alpha=0.0)[3, free]
+    assert np.abs(visc).min() > 0.1 * np.abs(visc).max() > 0.0  # the viscosity acts at every one
+    np.testing.assert_allclose(switched[3, free], constant[3, free], rtol=1e-9, atol=1e-9 * np.abs(visc).max())
