@@ -109,7 +109,7 @@ def renormalise(n, ext, ph, kind, ptr, nbr, h, grad_u, interface):
     return g, fallback.sum()
 
 
-@njit(cache=True, parallel=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST)
 def compression_switch(n, ext, g, r_axis):
     """The viscosity switch XI of the real particles (docs/method.md §4) from the corrected
     velocity gradient: xi = D^2 / (D^2 + |S|^2), D = du_r/dr + du_z/dz + u_r/r the divergence
@@ -118,9 +118,10 @@ def compression_switch(n, ext, g, r_axis):
     compression (a shock, the gas of a collapsing bubble), about 0.6 in a plane acoustic wave,
     and 0 in a flow without compression such as the water around a pulsating bubble, where a
     constant alpha acts as a viscosity of order alpha h c / 10 on the radial strain and damps the
-    collapse. Near the axis (r < r_axis) u_r/r is taken as its limit du_r/dr."""
+    collapse. Near the axis (r < r_axis) u_r/r is taken as its limit du_r/dr. Serial: a few
+    operations per particle, against the pair sums of the passes."""
     x, vx = ext[X], ext[VX]
-    for i in prange(n):
+    for i in range(n):
         hoop = vx[i] / x[i] if x[i] >= r_axis else g[URR, i]
         div = g[URR, i] + g[UZZ, i] + hoop
         third = div / 3.0
