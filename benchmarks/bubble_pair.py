@@ -339,12 +339,14 @@ def findings(res: dict) -> list[str]:
 
 def run_lines(r) -> list[str]:
     e = events(r)
-    d = r["case"].domain
+    d, num = r["case"].domain, r["case"].numerics
     where = f"far-field sphere of radius {d.radius * 1e3:.1f} mm" if d.shape == "sphere" else "the case's box"
     L = [f"{CASES[r['key']]}: dx = {r['dx'] * 1e3:.2f} mm, {where}, water c = {r['c']:.0f} m/s, {r['n0']} fluid "
          f"particles at start ({r['gas0']} gas), {r['n']} at the end ({int(r['ngas'][-1]) if r['ngas'].size else 0} gas)",
          f"  reached t = {r['t_reached'] * 1e3:.4f} of {r['t_end'] * 1e3:.3f} ms in {r['steps']} steps, wall {r['wall']:.0f} s; "
          f"splits {r['split']}, merges {r['merge']}",
+         f"  viscosity {num.viscosity}, alpha {num.alpha:g}" + (f", compression switch with alpha_min {num.alpha_min:g}"
+                                                                 if num.alpha_switch else ", constant"),
          f"  status: {r['status']}" + (f" (judged up to {ms(r['t_valid'])})" if r["t_valid"] < r["t_reached"] else ""),
          f"  t_Vmax {ms(e['t_Vmax'])}{'' if e['vmax_reached'] else ' (not yet a maximum)'}"
          f", V = Vmax/2 on the way down {ms(e['t_Vhalf'])}, t_Vmin {ms(e['t_Vmin']) if e['vmin_reached'] else 'not reached'}"]

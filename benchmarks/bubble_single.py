@@ -16,7 +16,8 @@ or ``mg`` (Mie-Grueneisen, c = 1480 m/s, the physical water).
 
 For each run: R(t) = (3 V / 4 pi)^(1/3) of the volume history (P-12); R_max and its time, the first
 collapse (the minimum of R after R_max) and its time, R_min, the collapse pressure peak in the gas
-(the largest pressure_max after R_max) and at the gauge 30 mm = 2 R_max off the centre on the
+(the largest pressure_max after R_max, one particle's, and the largest pressure_mean, the gas's mean,
+which is what the uniform gas of Keller-Miksis stands for) and at the gauge 30 mm = 2 R_max off the centre on the
 plane (its largest value, and the largest of its MEAN_WIDTH running mean, which a noisy record
 needs); against two Keller-Miksis solutions of the same discrete initial state (the built model's
 gas volume, p_g0, gamma, p_inf, rho0): at c = 1480 m/s (the physical reference: the error a user
@@ -25,7 +26,9 @@ asked to reproduce). Keller-Miksis's gas pressure peak is p_g0 (R0 / R_min)^(3 g
 pressure is the far field of its own volume history at the gauge (farfield.field: the
 incompressible near field plus the outgoing wave at the retarded time), the formula the
 spherical boundary imposes. Rows labelled -aX run with numerics.alpha = X (ALPHAS: the viscosity
-ladder), the others with the library case's alpha.
+ladder), the others with the library case's alpha; rows labelled -swN with numerics.alpha_switch
+(the compression switch, docs/method.md §4) and numerics.alpha_min = N. Rows saved
+before the mean gas pressure was recorded show nan in its column.
 
 Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--set key.path=value ...]
 and .venv/bin/python benchmarks/bubble_single.py report. ``run`` runs the labels of ``runs()``
@@ -68,6 +71,9 @@ DX = 1.0e-3
 # numerics.alpha ladder per water (the delta-SPH viscosity Pi, nu ~ alpha h c / 8: the physical
 # c = 1480 m/s makes the water 2.6 x as viscous as the artificial 566 m/s at the same alpha)
 ALPHAS = {"tait": (0.0077, 0.004), "mg": (0.005,)}
+# (water, dx, numerics.alpha_min) of the runs with the compression switch (numerics.alpha_switch)
+SWITCHED = (("tait", DX, 0.0), ("tait", 0.8e-3, 0.0), ("mg", DX, 0.0), ("tait", DX, 0.005), ("tait", 0.8e-3, 0.005),
+            ("mg", DX, 0.005), ("mg", 0.8e-3, 0.005))
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)
@@ -88,6 +94,9 @@ def runs() -> dict[str, dict]:
                                                    "alpha": alpha}
     # the resolution ladder of the row nearest to physical water
     out["sphere-4-mg-a0.005-0.8mm"] = {"dx": 0.8e-3, "treatment": "sphere", "distance": 4, "water": "mg", "alpha": 0.005}
+    for water, dx, alpha_min in SWITCHED:  # the compression switch at the library alpha
+        label = f"sphere-4-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:.1f}mm")
+        out[label] = {"dx": dx, "treatment": "sphere", "distance": 4, "water": water, "alpha_min": alpha_min}
     return out
 
 
@@ -98,6 +107,8 @@ def overrides(spec: dict) -> dict:
             "water.eos": "tait" if spec["water"] == "tait" else "mie-gruneisen"}
     if spec.get("alpha") is not None:
         over["numerics.alpha"] = spec["alpha"]
+    if spec.get("alpha_min") is not None:
+        over |= {"numerics.alpha_switch": True, "numerics.alpha_min": spec["alpha_min"]}
     if spec["treatment"] == "sphere":
         return over | {"domain.shape": "sphere", "domain.radius": d}
     return over | {"domain.shape": "box", "domain.r_max": d, "domain.z_min": 0.0, "domain.z_max": d, "domain.walls": ["outer", "top"],
@@ -124,8 +135,9 @@ def keller_miksis(model, c: float, times: np.ndarray) -> dict:
     p_inf = float(scene.p_inf[0])
     gauge = km_gauge(times, R, c, scene.rho, p_inf)
     cyc = probes.first_cycle(times, R)
-    return {"c": c, "rho": scene.rho, "p_inf": p_inf, "t": times, "R": R, **cyc,
-            "p_gas": float(scene.gas_pressure(cyc["R_min"])[0]), **gauge_peaks(times, gauge, cyc["t_max"]), "gauge": gauge}
+    p_gas = float(scene.gas_pressure(cyc["R_min"])[0])  # the uniform gas: its peak is its mean's
+    return {"c": c, "rho": scene.rho, "p_inf": p_inf, "t": times, "R": R, **cyc, "p_gas": p_gas, "p_gas_mean": p_gas,
+            **gauge_peaks(times, gauge, cyc["t_max"]), "gauge": gauge}
 
 
 def running_mean(t: np.ndarray, p: np.ndarray, width: float = MEAN_WIDTH) -> np.ndarray:
@@ -143,12 +155,16 @@ def gauge_peaks(t, p, t_max) -> dict:
     return {"p_gauge": float(np.nanmax(p[after])), "p_gauge_mean": float(np.max(running_mean(t, p)[after]))}
 
 
-def measure(t, R, pmax, tg, pg) -> dict:
+def measure(t, R, pmax, pmean, tg, pg) -> dict:
     """The SPH's first cycle (probes.first_cycle) and its collapse pressure peaks after t(R_max):
-    the largest pressure_max of the gas and the gauge's (gauge_peaks)."""
+    the largest pressure_max and pressure_mean of the gas (pmean None: not recorded) and the
+    gauge's (gauge_peaks)."""
     out = probes.first_cycle(t, R)
     done = np.isfinite(out["t_min"])
-    return out | {"p_gas": float(np.max(pmax[t > out["t_max"]])) if done else np.nan} | gauge_peaks(tg, pg, out["t_max"] if done else np.inf)
+    after = t > out["t_max"]
+    gas = {"p_gas": float(np.max(pmax[after])) if done else np.nan,
+           "p_gas_mean": float(np.max(pmean[after])) if done and pmean is not None else np.nan}
+    return out | gas | gauge_peaks(tg, pg, out["t_max"] if done else np.inf)
 
 
 def run(label: str, spec: dict, extra: dict) -> dict:
@@ -168,16 +184,18 @@ def run(label: str, spec: dict, extra: dict) -> dict:
     wall = time.perf_counter() - t0
     t, vol = sink.series("bubbles", "volume")
     _, pmax = sink.series("bubbles", "pressure_max")
+    _, pmean = sink.series("bubbles", "pressure_mean")
     tg, pg = sink.series("gauges", "pressure")
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
     return {"label": label, **spec, "alpha": case.numerics.alpha, "ran": provenance.record(), "c": c_model, "n0": model.info["n_fluid"], "n": model.parts.n, "steps": model.step,
             "t_reached": model.t, "wall": wall, "status": status, "split": model.counters["n_split"],
-            "merge": model.counters["n_merge"], "sph": measure(t, R, pmax[:, -1], tg, pg[:, 0]), "refs": refs,
-            "series": {"t": t, "R": R, "pmax": pmax[:, -1], "tg": tg, "pg": pg[:, 0]}}
+            "merge": model.counters["n_merge"], "sph": measure(t, R, pmax[:, -1], pmean[:, -1], tg, pg[:, 0]),
+            "refs": refs, "series": {"t": t, "R": R, "pmax": pmax[:, -1], "pmean": pmean[:, -1], "tg": tg, "pg": pg[:, 0]}}
 
 
 QUANTITIES = (("R_max", "R_max", 1e3, "mm"), ("t_max", "t(R_max)", 1e3, "ms"), ("t_min", "t_collapse", 1e3, "ms"),
-              ("R_min", "R_min", 1e3, "mm"), ("p_gas", "p_gas peak", 1e-6, "MPa"), ("p_gauge", "p(2 R_max) peak", 1e-6, "MPa"),
+              ("R_min", "R_min", 1e3, "mm"), ("p_gas", "p_gas peak", 1e-6, "MPa"),
+              ("p_gas_mean", "mean p_gas peak", 1e-6, "MPa"), ("p_gauge", "p(2 R_max) peak", 1e-6, "MPa"),
               ("p_gauge_mean", "p(2R) 20us peak", 1e-6, "MPa"))
 
 
@@ -216,30 +234,33 @@ def report() -> None:
     metas = {p.stem: json.loads(p.read_text()) for p in sorted(OUT.glob("*.json"))}
     for k, m in metas.items():  # the measures again from the saved series, as this version takes them
         d = np.load(OUT / f"{k}.npz")
-        m["sph"] = measure(d["t"], d["R"], d["pmax"], d["tg"], d["pg"])
+        m["sph"] = measure(d["t"], d["R"], d["pmax"], d["pmean"] if "pmean" in d else None, d["tg"], d["pg"])
         for ref, r in m["refs"].items():
+            r["p_gas_mean"] = r["p_gas"]
             r["gauge"] = km_gauge(d[f"km_{ref}_t"], d[f"km_{ref}_R"], r["c"], r["rho"], r["p_inf"])
             r.update(gauge_peaks(d[f"km_{ref}_t"], r["gauge"], r["t_max"]))
     order = [k for k in runs() if k in metas] + sorted(k for k in metas if k not in runs())
-    head = (f"{'run':>20} {'N':>6} {'wall s':>7} | " + " | ".join(f"{name:>16}" for _, name, _, _ in QUANTITIES))
+    head = (f"{'run':>27} {'N':>6} {'wall s':>7} | " + " | ".join(f"{name:>16}" for _, name, _, _ in QUANTITIES))
     L = ["Errors against Keller-Miksis of the same initial state at c = 1480 m/s (physical water), and in brackets at "
          "the run's own c (model-consistent); dx = 1 mm unless the label says; -aX: numerics.alpha = X, else the "
-         "library case's", head]
+         "library case's; -swN: the compression switch with numerics.alpha_min = N; nan: not recorded by that run",
+         head]
     for k in order:
         m = metas[k]
         cells = []
         for key, *_ in QUANTITIES:
             s = m["sph"][key]
             cells.append(f"{100 * (s / m['refs']['physical'][key] - 1):+6.1f} ({100 * (s / m['refs']['model'][key] - 1):+6.1f})")
-        L.append(f"{k:>20} {m['n0']:>6} {m['wall']:>7.0f} | " + " | ".join(f"{c:>16}" for c in cells))
+        L.append(f"{k:>27} {m['n0']:>6} {m['wall']:>7.0f} | " + " | ".join(f"{c:>16}" for c in cells))
     L.append("")
     for k in order:
         L += block(metas[k])
     (HERE / "bubble_single.txt").write_text("\n".join(L) + "\n" + "\n" + __doc__)
     fig, axes = plt.subplots(2, 2, figsize=(13, 9))
     panels = {"far-field treatment (dx 1 mm, Tait water)": [k for k in order if k.endswith("-tait")],
-              "water and viscosity (sphere 4 R_max, dx 1 mm)": [k for k in order if k.startswith(("sphere-4-mg",
-                                                                                                   "sphere-4-tait-a"))],
+              "water and viscosity (sphere 4 R_max, dx 1 mm)": [
+                  k for k in order if k.startswith(("sphere-4-mg", "sphere-4-tait-a", "sphere-4-tait-sw"))
+                  and not k.endswith("mm")],
               "resolution (sphere 4 R_max, Tait water)": ["sphere-4-tait"] + [k for k in order if k.endswith("mm")]}
     for ax, (title, labels) in zip(axes.flat, panels.items()):
         for k in (k for k in labels if k in metas):
@@ -251,7 +272,8 @@ def report() -> None:
         ax.set(title=title, xlabel="t (ms)", ylabel="equivalent radius (mm)")
         ax.legend(fontsize=7)
     ax = axes[1, 1]
-    for k in (k for k in ("sphere-4-tait", "sphere-4-tait-0.8mm", "sphere-4-mg", "sphere-4-mg-a0.005") if k in metas):
+    for k in (k for k in ("sphere-4-tait", "sphere-4-tait-0.8mm", "sphere-4-tait-sw0.005-0.8mm", "sphere-4-mg",
+                          "sphere-4-mg-sw0.005") if k in metas):
         d = np.load(OUT / f"{k}.npz")
         line, = ax.plot(d["tg"] * 1e3, d["pg"] / 1e6, lw=1.0, label=k)
         ax.plot(d["km_model_t"] * 1e3, metas[k]["refs"]["model"]["gauge"] / 1e6, "--", lw=0.7, color=line.get_color())

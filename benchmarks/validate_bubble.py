@@ -6,8 +6,9 @@ treatment, distance, water, resolution, viscosity; errors against Keller-Miksis 
 the run's own c, the model-consistent comparison), and the ODE tier's other equations
 (Rayleigh-Plesset, Gilmore) and Keller-Miksis at the SPH's artificial c = 566 m/s, on the library
 bubble's initial state, timed here. Quantities: t(R_max), R_max, the first collapse time and R_min
-(probes.first_cycle), the gas pressure peak of the collapse and the peak 2 R_max from the centre
-(bubble_single.measure). The Pareto fronts are over wall time and |error| against physical water.
+(probes.first_cycle), the gas pressure peak of the collapse (of the largest particle pressure and
+of the mean gas pressure, nan for runs saved before it was recorded) and the peak 2 R_max from
+the centre (bubble_single.measure). The Pareto fronts are over wall time and |error| against physical water.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from solver.tiers.bubble_ode import solve
 HERE = Path(__file__).parent
 DATA = HERE / "data" / "bubble_single"
 QUANTITIES = {"t_max": "t(R_max)", "R_max": "R_max", "t_min": "collapse time", "R_min": "R_min",
-              "p_gas": "gas peak", "p_gauge_mean": "peak at 2 R_max"}
+              "p_gas": "gas peak", "p_gas_mean": "mean gas peak", "p_gauge_mean": "peak at 2 R_max"}
 
 
 def _errors(got: dict, ref: dict) -> dict:
@@ -66,7 +67,8 @@ def ode_rows() -> list[dict]:
         wall = time.perf_counter() - t0
         R = block.R[:, 0]
         out = probes.first_cycle(times, R)
-        return out | {"p_gas": float(s.gas_pressure(out["R_min"])[0]), "p_gauge_mean": np.nan}, wall
+        p_gas = float(s.gas_pressure(out["R_min"])[0])  # a uniform gas: its largest pressure is its mean
+        return out | {"p_gas": p_gas, "p_gas_mean": p_gas, "p_gauge_mean": np.nan}, wall
 
     ref, _ = cycle(dataclasses.replace(scene, equation="keller-miksis"))
     rows = []
