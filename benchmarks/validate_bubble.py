@@ -88,7 +88,8 @@ def markdown(rows: list[dict]) -> list[str]:
          "plane a mirror) through its first cycle, against Keller–Miksis of the same initial state at the physical "
          "c = 1480 m/s and, in brackets, at the run's own sound speed (the model-consistent comparison; Tait water "
          "runs at the artificial 566 m/s). SPH rows from `benchmarks/bubble_single.py` (labels: far-field "
-         "treatment, distance in R_max, water, dx when not 1 mm, `-aX` the viscosity α); the pairs are in "
+         "treatment, distance in R_max, water, dx when not 1 mm, `-aX` the viscosity α, `-swN` the compression "
+         "switch with α_min = N, the library bubbles' viscosity); the pairs are in "
          "`benchmarks/bubble_pair.txt`.", "",
          "| model | particles | steps | wall s | " + " | ".join(QUANTITIES.values()) + " | status | ran at |",
          "|---|---|---|---|" + "---|" * len(QUANTITIES) + "---|---|"]

@@ -14,9 +14,9 @@ reference over reference). A band is the range over the measured gauges at that 
   (benchmarks/spherical_reference.txt and shock_convergence.txt's extrapolated peaks).
 * Empirical tier: the Zamyshlyaev-Yakovlev peak against the same converged 1-D peak at those
   distances (shock_convergence.txt).
-* SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait rows (bubble-single at dx 1 mm and
-  0.8 mm = R0/3.06 and R0/3.83, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water at
-  its artificial sound speed) against Keller-Miksis of the same initial state in physical water
+* SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1 mm
+  and 0.8 mm = R0/3.06 and R0/3.83, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water
+  at its artificial sound speed, the library's compression-switched viscosity) against Keller-Miksis of the same initial state in physical water
   (c = 1480 m/s; issue 12: the reported error is against physical water, which the artificial c
   costs most of): t(R_max), R_max, the first collapse time, R_min.
 
@@ -34,8 +34,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from cases.schema import Numerics
-
 SHOCK_SOURCE = "benchmarks/shock_convergence.txt"
 SHOCK_SCENE = ("8.3 kg TNT at depth 0 on the auto domain, gauges at 9.4 and 18.7 charge radii, against the "
                "converged 1-D solution of the same equations")
@@ -48,7 +46,9 @@ SHOCK_NUMERICS = {"numerics.viscosity": "riemann", "numerics.limiter": "van-alba
 REMAP_RADIUS = 4.70  # the measured remap radius, 0.5 m of 8.3 kg in charge radii
 REMAP_CELLS = 200.0
 BUBBLE_RATIO = 44.3  # p_g0/p_inf of bubble-single (4.92 MPa at 1 m depth)
-BUBBLE_ALPHA = Numerics.model_fields["alpha"].default  # the viscosity the bubble ladder ran with
+# The library bubble cases' viscosity (cases/library/bubble-single.toml), which the ladder ran with.
+BUBBLE_NUMERICS = {"numerics.viscosity": "delta", "numerics.alpha": 0.02, "numerics.alpha_switch": True,
+                   "numerics.alpha_min": 0.005}
 
 
 @dataclass(frozen=True)
@@ -95,16 +95,16 @@ LADDERS = {
         n: {"peak_pressure": tuple(sorted((100.0 * (a / 132.13 - 1.0), 100.0 * (b / 50.84 - 1.0))))}
         for n, a, b in ((25, 116.761, 44.401), (50, 123.291, 47.040), (100, 127.103, 48.640), (200, 129.328, 49.577),
                         (400, 130.567, 50.114), (800, 131.288, 50.412), (1600, 131.668, 50.580))}),
-    # benchmarks/bubble_single.txt, sphere-4-tait and sphere-4-tait-0.8mm, the KM c=1480 columns
-    "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait, sphere-4-tait-0.8mm)",
+    # benchmarks/bubble_single.txt, sphere-4-tait-sw0.005 and sphere-4-tait-sw0.005-0.8mm, the KM c=1480 columns
+    "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait-sw0.005, sphere-4-tait-sw0.005-0.8mm)",
                          "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
-                         "sphere of 4 R_max, h = 2 dx, Tait water at its artificial c, against Keller-Miksis of the "
-                         "same initial state at c = 1480 m/s",
+                         "sphere of 4 R_max, h = 2 dx, Tait water at its artificial c, the library's viscosity, "
+                         "against Keller-Miksis of the same initial state at c = 1480 m/s",
                          "particles per bubble radius", {
-        3.06: {"max_radius_time": (-5.0, -5.0), "max_radius": (-5.3, -5.3), "collapse_time": (-3.0, -3.0),
-               "min_radius": (19.1, 19.1)},
-        3.83: {"max_radius_time": (-4.4, -4.4), "max_radius": (-4.4, -4.4), "collapse_time": (-2.4, -2.4),
-               "min_radius": (19.3, 19.3)},
+        3.06: {"max_radius_time": (-3.4, -3.4), "max_radius": (-4.1, -4.1), "collapse_time": (-2.2, -2.2),
+               "min_radius": (13.8, 13.8)},
+        3.83: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.5, -1.5),
+               "min_radius": (11.3, 11.3)},
     }),
 }
 # Zamyshlyaev-Yakovlev 127.1 and 53.1 MPa against 132.13 and 50.84 (shock_convergence.txt)
@@ -127,9 +127,12 @@ def band(case) -> dict:
         n = min(b.radius for b in case.bubbles) / dx
         if case.domain.shape != "sphere" or case.environment.gravity or case.resolution.h_factor != 2.0:
             notes.append("measured in a far-field sphere without gravity at h = 2 dx; this case differs")
-        if case.water.eos == "mie-gruneisen" or case.water.tait_c0 is not None or case.numerics.alpha != BUBBLE_ALPHA:
-            notes.append(f"measured in Tait water at its artificial sound speed with alpha {BUBBLE_ALPHA:g}; this case's "
-                         "water or viscosity differs (benchmarks/bubble_single.txt has Mie-Grueneisen and alpha rows)")
+        water = case.water.eos == "mie-gruneisen" or case.water.tait_c0 is not None
+        differs = (["water"] if water else []) + [k for k, v in BUBBLE_NUMERICS.items() if _get(case, k) != v]
+        if differs:
+            notes.append("measured in Tait water at its artificial sound speed with the library's viscosity; this "
+                         f"case sets {', '.join(differs)} otherwise (benchmarks/bubble_single.txt has "
+                         "Mie-Grueneisen and viscosity rows)")
         from solver.tiers import ambient_pressure
 
         for k, b in enumerate(case.bubbles):
