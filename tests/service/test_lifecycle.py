@@ -18,6 +18,7 @@ from service.runner import BUILDING, COMPILING
 from tests.servers import SPH, Server, wait_for
 
 RUNS, READS, AT_ONCE = 10, 1000, 4
+RACE_S = 300.0  # s, the reader race's bound
 # An empirical run that takes a moment to write: 10 001 rows in blocks of 1000, each block a
 # zarr append (the writer's chunks are 1024 rows), so readers meet it at every stage.
 WRITING = {"case": "shock-tnt-8.3kg", "set": {"model": "empirical", "time.t_end": 0.01}}
@@ -60,7 +61,9 @@ def test_readers_of_starting_runs_get_rows_or_409(shared_server):
         t.start()
     try:
         while len(ended) < RUNS or reads[0] < READS:
-            assert len(submitted) < 300, (reads[0], statuses, errors[:3])
+            # a bound of time, not of runs: how many reads a run gets depends on the machine's speed
+            # (989 reads in 300 runs in one clean-clone CI, over 1000 in others)
+            assert time.monotonic() - start < RACE_S, (len(submitted), reads[0], statuses, errors[:3])
             while len(active) < AT_ONCE:
                 run_id = api.post("/runs", json=WRITING).json()["id"]
                 submitted.append(run_id)
