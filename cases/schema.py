@@ -423,8 +423,9 @@ class Case(_Strict):
         """The time integrator the case runs with: ``time.integrator``, or for ``auto`` the
         predictor-corrector for a charge, whose shock ladder it gives with the errors of RK4 within
         the gauges' spread at half the right-hand sides, and RK4 for gas bubbles, where the
-        largest particle pressure of a pair's rebound still differs between the two, and for a
-        remap, measured with RK4 only (benchmarks/integrator.txt, docs/method.md §10)."""
+        predictor-corrector has the smaller stability margin (it blew up in a cycle's rebound that
+        RK4 ran through), and for a remap, measured with RK4 only (benchmarks/integrator.txt,
+        docs/method.md §10)."""
         if self.time.integrator != "auto":
             return self.time.integrator
         return "pc" if self.charges and self.initial.remap is None else "rk4"
