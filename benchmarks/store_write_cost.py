@@ -20,15 +20,11 @@ Compilation is kept out: one warm-up run first. Usage: ``python benchmarks/store
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
-
-import numba
 
 import cases
 import solver
@@ -94,8 +90,9 @@ def ab(label: str, without: list[float], with_writer: list[float]) -> None:
 
 def main(repeats: int = 3) -> None:
     case = bench_case()
-    print(f"# {Path(__file__).name}: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"numba threads {numba.get_num_threads()}, load average {os.getloadavg()[0]:.1f} at start")
+    import provenance  # (benchmarks/ is on the path when this runs as a script)
+
+    print(f"# {Path(__file__).name} at {provenance.line()}")
     print(f"case: shock-tnt-8.3kg, {len(case.gauges)} gauges, {OVERRIDES}")
     print(f"particles: {solver.build(case).parts.n}")
     one_run(case, Discard())  # warm-up: compilation and caches
