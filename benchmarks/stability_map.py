@@ -82,8 +82,11 @@ def cells() -> dict[str, tuple[str, dict]]:
         out[f"bubble gas {density:g} kg/m3"] = bubble(density=density)
     for gamma in (1.1, 1.25, 1.4, 1.67):
         out[f"bubble gamma {gamma:g}"] = bubble(gamma=gamma)
-    out["bubble in the far-field sphere"] = bubble(**{"domain.shape": "sphere", "domain.radius": 0.03,
-                                                      "environment.gravity": False, "domain.mirror_z": 0.0})
+    name, sphere = bubble(**{"domain.shape": "sphere", "domain.radius": 0.03, "environment.gravity": False,
+                             "domain.mirror_z": 0.0})
+    box = ("domain.sponge_velocity", "domain.sponge_far_field", "domain.r_max", "domain.z_min", "domain.z_max",
+           "domain.sponge")  # (the schema refuses box fields with a sphere)
+    out["bubble in the far-field sphere"] = name, {k: v for k, v in sphere.items() if k not in box}
     out["bubble cut by the mirror plane"] = bubble(**{"domain.mirror_z": 0.001, "domain.z_min": 0.001,
                                                       "domain.walls": ["outer", "top"], "gauges.0.z": 0.01})
     out["bubble below the mirror plane"] = bubble(**{"domain.mirror_z": 0.01, "domain.z_min": 0.01,
