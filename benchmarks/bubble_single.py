@@ -16,9 +16,9 @@ or ``mg`` (Mie-Grueneisen, c = 1480 m/s, the physical water).
 
 For each run: R(t) = (3 V / 4 pi)^(1/3) of the volume history (P-12); R_max and its time, the first
 collapse (the minimum of R after R_max) and its time, R_min, the collapse pressure peak in the gas
-(the largest pressure_max after R_max, one particle's, and the largest pressure_mean, the gas's mean,
-which is what the uniform gas of Keller-Miksis stands for) and at the gauge 30 mm = 2 R_max off the centre on the
-plane (its largest value, and the largest of its MEAN_WIDTH running mean, which a noisy record
+(the largest pressure_max after R_max, one particle's, and the largest pressure_mean, the gas's
+mean, which is what the uniform gas of Keller-Miksis stands for) and at the gauge 30 mm = 2 R_max
+off the centre on the plane (its largest value, and the largest of its MEAN_WIDTH running mean, which a noisy record
 needs); against two Keller-Miksis solutions of the same discrete initial state (the built model's
 gas volume, p_g0, gamma, p_inf, rho0): at c = 1480 m/s (the physical reference: the error a user
 gets) and at the run's own water sound speed (the model-consistent reference: what the SPH can be
@@ -27,8 +27,8 @@ pressure is the far field of its own volume history at the gauge (farfield.field
 incompressible near field plus the outgoing wave at the retarded time), the formula the
 spherical boundary imposes. Rows labelled -aX run with numerics.alpha = X (ALPHAS: the viscosity
 ladder), the others with the library case's alpha; rows labelled -swN with numerics.alpha_switch
-(the compression switch, docs/method.md §4) and numerics.alpha_min = N. Rows saved
-before the mean gas pressure was recorded show nan in its column.
+(the compression switch, docs/method.md §4) and numerics.alpha_min = N. Rows saved before the mean
+gas pressure was recorded show nan in its column.
 
 Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--set key.path=value ...]
 and .venv/bin/python benchmarks/bubble_single.py report. ``run`` runs the labels of ``runs()``
@@ -236,7 +236,7 @@ def report() -> None:
         d = np.load(OUT / f"{k}.npz")
         m["sph"] = measure(d["t"], d["R"], d["pmax"], d["pmean"] if "pmean" in d else None, d["tg"], d["pg"])
         for ref, r in m["refs"].items():
-            r["p_gas_mean"] = r["p_gas"]
+            r["p_gas_mean"] = r["p_gas"]  # (as keller_miksis sets it; the refs of older runs lack it)
             r["gauge"] = km_gauge(d[f"km_{ref}_t"], d[f"km_{ref}_R"], r["c"], r["rho"], r["p_inf"])
             r.update(gauge_peaks(d[f"km_{ref}_t"], r["gauge"], r["t_max"]))
     order = [k for k in runs() if k in metas] + sorted(k for k in metas if k not in runs())

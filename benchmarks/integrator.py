@@ -12,8 +12,9 @@ predictor-corrector step).
 Bubble: the cycle of the default test (bubble-single in the far-field sphere of 4 R_max, dx 1 mm
 or ``--dx``, ``tests/solver/test_bubble.py::cycle``) with each integrator, its errors against
 Keller-Miksis of the same initial state and c (R_max, t(R_max), first collapse, R_min, the gas
-pressure peak at the collapse of the largest particle pressure and of the mean), mass drift and VAS band, and the right-hand-side evaluations counted
-(``Stepper.evaluate`` calls) per simulated millisecond. The runs alternate with the integrator
+pressure peak at the collapse of the largest particle pressure and of the mean), mass drift and
+VAS band, and the right-hand-side evaluations counted (``Stepper.evaluate`` calls) per simulated
+millisecond. The runs alternate with the integrator
 order swapped between repetitions; wall times were taken with other jobs on the machine.
 """
 

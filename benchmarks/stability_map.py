@@ -47,13 +47,16 @@ def shock(mass=8.3, ppr=5, distance=5.0, **overrides) -> tuple[str, dict]:
                                **overrides}
 
 
-def bubble(ratio=44.3, density=10.0, gamma=1.25, dx=1.0e-3, **overrides) -> tuple[str, dict]:
+# the bubbles' default domain: a 6 cm box with a 6 mm far-field sponge
+BOX = {"domain.shape": "box", "domain.sponge_velocity": False, "domain.sponge_far_field": True,
+       "domain.r_max": 0.03, "domain.z_min": -0.03, "domain.z_max": 0.03, "domain.sponge": 0.006}
+
+
+def bubble(ratio=44.3, density=10.0, gamma=1.25, dx=1.0e-3, domain=BOX, **overrides) -> tuple[str, dict]:
     """The library bubble (R0 3.06 mm at 1 m depth, p_inf 111 kPa) with p_g0 = ``ratio`` p_inf,
-    coarse (dx 1 mm), for 0.1 ms in a 6 cm box (sponge 6 mm), its gauge at 2 cm."""
+    coarse (dx 1 mm), for 0.1 ms in ``domain`` (default BOX), its gauge at 2 cm."""
     return "bubble-single", {"bubbles.0.pressure": ratio * 111_135.0, "bubbles.0.density": density,
-                             "bubbles.0.gamma": gamma, "resolution.dx": dx, "time.t_end": 1.0e-4,
-                             "domain.shape": "box", "domain.sponge_velocity": False, "domain.sponge_far_field": True,
-                             "domain.r_max": 0.03, "domain.z_min": -0.03, "domain.z_max": 0.03, "domain.sponge": 0.006,
+                             "bubbles.0.gamma": gamma, "resolution.dx": dx, "time.t_end": 1.0e-4, **domain,
                              "gauges.0.r": 0.02, "output.gauge_dt": 1e-6, **overrides}
 
 
@@ -82,11 +85,8 @@ def cells() -> dict[str, tuple[str, dict]]:
         out[f"bubble gas {density:g} kg/m3"] = bubble(density=density)
     for gamma in (1.1, 1.25, 1.4, 1.67):
         out[f"bubble gamma {gamma:g}"] = bubble(gamma=gamma)
-    name, sphere = bubble(**{"domain.shape": "sphere", "domain.radius": 0.03, "environment.gravity": False,
-                             "domain.mirror_z": 0.0})
-    box = ("domain.sponge_velocity", "domain.sponge_far_field", "domain.r_max", "domain.z_min", "domain.z_max",
-           "domain.sponge")  # (the schema refuses box fields with a sphere)
-    out["bubble in the far-field sphere"] = name, {k: v for k, v in sphere.items() if k not in box}
+    out["bubble in the far-field sphere"] = bubble(domain={"domain.shape": "sphere", "domain.radius": 0.03},
+                                                   **{"environment.gravity": False, "domain.mirror_z": 0.0})
     out["bubble cut by the mirror plane"] = bubble(**{"domain.mirror_z": 0.001, "domain.z_min": 0.001,
                                                       "domain.walls": ["outer", "top"], "gauges.0.z": 0.01})
     out["bubble below the mirror plane"] = bubble(**{"domain.mirror_z": 0.01, "domain.z_min": 0.01,

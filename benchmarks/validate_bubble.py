@@ -8,7 +8,8 @@ the run's own c, the model-consistent comparison), and the ODE tier's other equa
 bubble's initial state, timed here. Quantities: t(R_max), R_max, the first collapse time and R_min
 (probes.first_cycle), the gas pressure peak of the collapse (of the largest particle pressure and
 of the mean gas pressure, nan for runs saved before it was recorded) and the peak 2 R_max from
-the centre (bubble_single.measure). The Pareto fronts are over wall time and |error| against physical water.
+the centre (bubble_single.measure). The Pareto fronts are over wall time and |error| against
+physical water.
 """
 
 from __future__ import annotations

@@ -16,9 +16,10 @@ reference over reference). A band is the range over the measured gauges at that 
   distances (shock_convergence.txt).
 * SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1 mm
   and 0.8 mm = R0/3.06 and R0/3.83, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water
-  at its artificial sound speed, the library's compression-switched viscosity) against Keller-Miksis of the same initial state in physical water
-  (c = 1480 m/s; issue 12: the reported error is against physical water, which the artificial c
-  costs most of): t(R_max), R_max, the first collapse time, R_min.
+  at its artificial sound speed, the library's compression-switched viscosity) against
+  Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
+  error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
+  first collapse time, R_min.
 
 By geometric (Hopkinson) similarity the inviscid equations give the same solution at the same
 particles per charge radius and scaled distance r/R0, so a shock band carries over to another

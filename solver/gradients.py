@@ -117,7 +117,7 @@ def compression_switch(n, ext, g, r_axis):
     symmetric shear), after the shock limiter of Cullen & Dehnen (MNRAS 2010). It is 1 in pure
     compression (a shock, the gas of a collapsing bubble), about 0.6 in a plane acoustic wave,
     and 0 in a flow without compression such as the water around a pulsating bubble, where a
-    constant alpha acts as a viscosity of order alpha h c / 10 on the radial strain and damps the
+    constant alpha acts as a viscosity of order alpha h c / 8 on the radial strain and damps the
     collapse. Near the axis (r < r_axis) u_r/r is taken as its limit du_r/dr. Serial: a few
     operations per particle, against the pair sums of the passes."""
     x, vx = ext[X], ext[VX]

@@ -124,10 +124,10 @@ def test_corrected_density_gradient_exact_for_linear_fields(water_model):
 def test_compression_switch_tells_compression_from_incompressible_straining(water_model):
     """xi = D^2/(D^2 + |S|^2) from the corrected velocity gradient: 1 for a uniform compression
     u = -a x, 0.6 for a plane wave u_z = a z (D = a, |S|^2 = 2a^2/3), and near 0 for the sink
-    flow u = -Q x/|x|^3 of a collapsing bubble centred at the origin (D = 0, |S| = 6 Q/|x|^3 on
-    the lattice of the box's interior, away from the sink and the walls). The sink's bound is
-    the lattice error of the corrected gradient of a field whose strain varies over |x|: with
-    |x| >= 10 dx the gradient is first-order exact to a few per cent, so D/|S| < 0.05."""
+    flow u = -Q x/|x|^3 of a collapsing bubble centred at the origin (D = 0, |S| = sqrt(6) Q/|x|^3)
+    on the lattice of the box's interior, away from the sink and the walls. The sink's bound: the
+    corrected gradient is exact for a linear field, so its error relative to |S| is of order
+    (h/|x|)^2, 0.017 at |x| >= 10 dx (h = 1.3 dx), and D/|S| < 0.05 leaves room for the constant."""
     model, st, s = _stage(water_model)
     P = model.parts
     r_max, z_min, z_max = model.box
@@ -152,8 +152,8 @@ def test_compression_switch_tells_compression_from_incompressible_straining(wate
 def test_switched_viscosity_scales_alpha_by_the_switch(water_model):
     """With numerics.alpha_switch the pair's alpha is alpha_min + (alpha - alpha_min)(xi_i + xi_j)/2.
     In a uniaxial flow u_z = A (z - z0)^2 (curved, so that the viscosity acts) xi is 0.6 at every
-    particle, the axis mirrors' copies included, so two supports away from the walls the rates are those of the
-    constant alpha_min + 0.6 (alpha - alpha_min)."""
+    particle, the axis mirrors' copies included, so two supports away from the walls the rates
+    are those of the constant alpha_min + 0.6 (alpha - alpha_min)."""
     model, st, s = _stage(water_model, {"numerics.viscosity": "delta", "numerics.alpha": 0.05})
     P = model.parts
     y = P.y.copy()
