@@ -27,12 +27,13 @@ pressure is the far field of its own volume history at the gauge (farfield.field
 incompressible near field plus the outgoing wave at the retarded time), the formula the
 spherical boundary imposes. Rows labelled -aX run with numerics.alpha = X (ALPHAS: the viscosity
 ladder), the others with the library case's alpha; rows labelled -swN with numerics.alpha_switch
-(the compression switch, docs/method.md §4) and numerics.alpha_min = N. Rows saved before the mean
+(the compression switch, docs/method.md §4) and numerics.alpha_min = N, the others without it (a
+constant alpha). Rows saved before the mean
 gas pressure was recorded show nan in its column.
 
 Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--set key.path=value ...]
 and .venv/bin/python benchmarks/bubble_single.py report. ``run`` runs the labels of ``runs()``
-(all, or those of --only) and keeps each in benchmarks/results/bubble_single/LABEL.{npz,json}
+(all, or those of --only) and keeps each in benchmarks/data/bubble_single/LABEL.{npz,json}
 (series, measures); with --set (extra case overrides for every run, for probes)
 the blocks are printed only. ``report`` writes benchmarks/bubble_single.txt (the table over the
 saved runs, then their blocks) and bubble_single.png (R(t) by far-field treatment, by water and by
@@ -71,9 +72,10 @@ DX = 1.0e-3
 # numerics.alpha ladder per water (the delta-SPH viscosity Pi, nu ~ alpha h c / 8: the physical
 # c = 1480 m/s makes the water 2.6 x as viscous as the artificial 566 m/s at the same alpha)
 ALPHAS = {"tait": (0.0077, 0.004), "mg": (0.005,)}
-# (water, dx, numerics.alpha_min) of the runs with the compression switch (numerics.alpha_switch)
-SWITCHED = (("tait", DX, 0.0), ("tait", 0.8e-3, 0.0), ("mg", DX, 0.0), ("tait", DX, 0.005), ("tait", 0.8e-3, 0.005),
-            ("mg", DX, 0.005), ("mg", 0.8e-3, 0.005))
+# (water, dx, numerics.alpha_min, sphere radius in R_max) of the runs with the compression switch
+# (numerics.alpha_switch)
+SWITCHED = (("tait", DX, 0.0, 4), ("tait", 0.8e-3, 0.0, 4), ("mg", DX, 0.0, 4), ("tait", DX, 0.005, 4),
+            ("tait", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 4), ("mg", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 8))
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)
@@ -94,9 +96,9 @@ def runs() -> dict[str, dict]:
                                                    "alpha": alpha}
     # the resolution ladder of the row nearest to physical water
     out["sphere-4-mg-a0.005-0.8mm"] = {"dx": 0.8e-3, "treatment": "sphere", "distance": 4, "water": "mg", "alpha": 0.005}
-    for water, dx, alpha_min in SWITCHED:  # the compression switch at the library alpha
-        label = f"sphere-4-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:.1f}mm")
-        out[label] = {"dx": dx, "treatment": "sphere", "distance": 4, "water": water, "alpha_min": alpha_min}
+    for water, dx, alpha_min, dist in SWITCHED:  # the compression switch at the library alpha
+        label = f"sphere-{dist}-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:.1f}mm")
+        out[label] = {"dx": dx, "treatment": "sphere", "distance": dist, "water": water, "alpha_min": alpha_min}
     return out
 
 
@@ -107,8 +109,9 @@ def overrides(spec: dict) -> dict:
             "water.eos": "tait" if spec["water"] == "tait" else "mie-gruneisen"}
     if spec.get("alpha") is not None:
         over["numerics.alpha"] = spec["alpha"]
+    over["numerics.alpha_switch"] = spec.get("alpha_min") is not None  # constant alpha unless -swN
     if spec.get("alpha_min") is not None:
-        over |= {"numerics.alpha_switch": True, "numerics.alpha_min": spec["alpha_min"]}
+        over["numerics.alpha_min"] = spec["alpha_min"]
     if spec["treatment"] == "sphere":
         return over | {"domain.shape": "sphere", "domain.radius": d}
     return over | {"domain.shape": "box", "domain.r_max": d, "domain.z_min": 0.0, "domain.z_max": d, "domain.walls": ["outer", "top"],

@@ -4,8 +4,8 @@ A case is a TOML file on disk or the same structure as JSON over HTTP. Every mod
 unknown keys, and every number carries its allowed range, so a bad case fails with a message
 that names the field (``domain.r_max``) and the range it must lie in.
 
-Defaults chosen here are the method's defaults (``shared/docs/method.md``); where the project
-measured a choice, the measurement is cited next to the field.
+Defaults chosen here are the method's defaults (``docs/method.md``), except where a stage's differ
+(``STAGE_DEFAULTS``); where the project measured a choice, the measurement is cited next to it.
 """
 
 from __future__ import annotations
@@ -117,6 +117,15 @@ class Resolution(_Strict):
 
 
 DEFAULT_PARTICLES_PER_RADIUS = 10.0  # the spacing of a case that gives none (and no accuracy target)
+# Defaults by stage (shock: a charge; bubble: gas bubbles), what the error model's ladders were
+# measured with (solver/accuracy.py), docs/method.md §4 and §2: the shock stage's Riemann dissipation
+# with its shock sensor and without shifting, the bubble stage's compression-switched viscosity and
+# h = 2 dx. A case's own values win, key by key; the field defaults are the method's.
+STAGE_DEFAULTS = {
+    "shock": {"numerics": {"viscosity": "riemann", "limiter": "van-albada", "shock_mach": 1.0e-3,
+                           "viscous_heating": True, "shifting": False}},
+    "bubble": {"numerics": {"alpha_switch": True}, "resolution": {"h_factor": 2.0}},
+}
 # The quantities of the error model (solver/accuracy.py), by stage.
 SHOCK_TARGETS = ("peak_pressure", "arrival_time", "decay_time", "impulse")
 BUBBLE_TARGETS = ("max_radius_time", "max_radius", "collapse_time", "min_radius")
@@ -279,8 +288,12 @@ class VAS(_Strict):
         return self
 
 
+ALPHA = 0.02  # the delta-SPH viscosity's alpha (method.md §4)
+
+
 class Numerics(_Strict):
-    """Switches and constants of the delta+-SPH scheme (method.md §3-4)."""
+    """Switches and constants of the delta+-SPH scheme (method.md §3-4). The field defaults are the
+    method's; a case takes its stage's (``STAGE_DEFAULTS``) for the keys it does not give."""
 
     delta: float = Field(0.1, ge=0.0, le=1.0, description="density diffusion coefficient")
     viscosity: Literal["delta", "monaghan", "riemann"] = Field(
@@ -289,14 +302,16 @@ class Numerics(_Strict):
         "viscosity (alpha, beta), or the dissipative part of the pair's linearised Riemann state in both the "
         "momentum and the continuity equation (riemann; delta and alpha are then unused), solver/rates.py",
     )
-    alpha: float = Field(0.02, ge=0.0, le=5.0, description="artificial viscosity alpha")
+    alpha: float = Field(ALPHA, ge=0.0, le=5.0, description="artificial viscosity alpha")
     alpha_switch: bool = Field(
         False,
         description="delta and monaghan only: each pair's alpha is alpha_min + (alpha - alpha_min) xi, xi = D^2 / "
         "(D^2 + |S|^2) of the velocity divergence D and traceless strain rate S (1 in pure compression, 0 in a flow "
         "without compression such as the water around a pulsating bubble; solver/gradients.py)",
     )
-    alpha_min: float = Field(0.0, ge=0.0, le=5.0, description="the alpha where the switch is 0 (alpha_switch only)")
+    alpha_min: float = Field(
+        ALPHA / 4.0, ge=0.0, le=5.0, description="the alpha where the switch is 0 (alpha_switch only); default alpha / 4"
+    )
     beta: float = Field(0.0, ge=0.0, le=10.0, description="Monaghan beta (monaghan form only)")
     limiter: Literal["van-albada", "minmod", "none", "first-order"] = Field(
         "van-albada",
@@ -316,6 +331,16 @@ class Numerics(_Strict):
     )
     shifting: bool = True
     vas: VAS = Field(default_factory=VAS)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _alpha_min(cls, data):
+        """alpha_min defaults to alpha / 4: the floor measured stable with alpha = 0.02 (0 blew up in a
+        bubble's rebound, docs/method.md §4), kept in proportion when a case sets its own alpha."""
+        alpha = data.get("alpha") if isinstance(data, dict) else None
+        if isinstance(alpha, (int, float)) and not isinstance(alpha, bool) and "alpha_min" not in data:
+            data = data | {"alpha_min": alpha / 4.0}
+        return data
 
     @field_validator("alpha_min")
     @classmethod
@@ -356,11 +381,25 @@ class Case(_Strict):
 
     @model_validator(mode="before")
     @classmethod
-    def _picked(cls, data):
-        """With an accuracy target the model and spacing are the target's to pick: model defaults
-        to 'auto' and the resolution to no spacing."""
-        if isinstance(data, dict) and data.get("accuracy") is not None:
+    def _defaults(cls, data):
+        """Defaults that depend on the scene. With an accuracy target the model and spacing are the
+        target's to pick: model defaults to 'auto' and the resolution to no spacing. The numerics
+        (and h/dx) a case does not give take its stage's (STAGE_DEFAULTS), key by key."""
+        if not isinstance(data, dict):
+            return data
+        if data.get("accuracy") is not None:
             data = {"model": "auto", "resolution": {}} | data
+        charges, bubbles = bool(data.get("charges")), bool(data.get("bubbles"))
+        if charges == bubbles:  # no stage, or two: refused by _scene
+            return data
+        data = dict(data)
+        data.setdefault("resolution", {"particles_per_radius": DEFAULT_PARTICLES_PER_RADIUS})  # the field's default
+        for section, defaults in STAGE_DEFAULTS["shock" if charges else "bubble"].items():
+            given = data.get(section, {})
+            if isinstance(given, BaseModel):
+                given = given.model_dump(exclude_unset=True)
+            if isinstance(given, dict):  # anything else is the field validation's to refuse
+                data[section] = defaults | given
         return data
 
     @model_validator(mode="after")

@@ -21,6 +21,9 @@ reference over reference). A band is the range over the measured gauges at that 
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
   first collapse time, R_min.
 
+* Bubble ODE tier: computed on the case's own scene, not measured (``_ode``): Keller-Miksis
+  against Gilmore, the spread of the compressibility model (docs/method.md §14).
+
 By geometric (Hopkinson) similarity the inviscid equations give the same solution at the same
 particles per charge radius and scaled distance r/R0, so a shock band carries over to another
 charge mass at the measured scaled distances and ambient pressure; elsewhere the band is quoted
@@ -34,6 +37,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 SHOCK_SOURCE = "benchmarks/shock_convergence.txt"
 SHOCK_SCENE = ("8.3 kg TNT at depth 0 on the auto domain, gauges at 9.4 and 18.7 charge radii, against the "
@@ -108,6 +113,9 @@ LADDERS = {
                "min_radius": (11.3, 11.3)},
     }),
 }
+# Supponen et al. (JFM 808, 2016): a collapse of anisotropy zeta = |grad p| R_max / dp below 1e-3
+# keeps its jet inside the bubble; up to 0.1 the jet pierces it near the minimum, above it early.
+JET_ZETA = (1.0e-3, 0.1)
 # Zamyshlyaev-Yakovlev 127.1 and 53.1 MPa against 132.13 and 50.84 (shock_convergence.txt)
 EMPIRICAL = {"peak_pressure": (100.0 * (127.1 / 132.13 - 1.0), 100.0 * (53.1 / 50.84 - 1.0))}
 
@@ -121,8 +129,7 @@ def band(case) -> dict:
 
     notes: list[str] = []
     if case.model == "ode":
-        return _answer(case, None, None, {}, ["the bubble ODE tier is the reference of the SPH bubble checks; "
-                                              "no error against an independent solution is measured"])
+        return _ode(case)
     if case.bubbles:
         dx = spacing(case)
         n = min(b.radius for b in case.bubbles) / dx
@@ -172,6 +179,54 @@ def band(case) -> dict:
         return _answer(case, ladder, n, {}, [f"measured for the library case's numerics only; this case sets "
                                              f"{', '.join(differs)} otherwise"] + notes)
     return _answer(case, ladder, n, _levels(ladder, n), notes)
+
+
+def _ode(case) -> dict:
+    """The ODE tier's band, computed on the case's own scene (module docstring): the spread
+    |KM / Gilmore - 1| of each first-cycle quantity, for one bubble. Where gravity makes the
+    collapse anisotropic, zeta = rho g R_max / p_inf >= JET_ZETA[0], R_min is left unbanded, and
+    above JET_ZETA[1] every quantity."""
+    from cases.schema import BUBBLE_TARGETS
+    from solver.tiers import ambient_pressure, bubble_ode, ode
+
+    source = "computed on this scene: the tier's Keller-Miksis against Gilmore at the water's c0"
+    scene = ("one spherical bubble in free water: the spread of the two compressible equations (the compressibility "
+             "model's share of the error; the bubble's departure from a sphere, gas inertia, viscosity and surface "
+             "tension are not in it)")
+    ladder = Ladder(source, scene, "", {})
+    if len(case.bubbles) > 1:
+        return _answer(case, ladder, None, {}, ["several bubbles: the coupled ODE of spheres has no band (it holds "
+                                                "while they stay spheres, which near each other they do not); the SPH "
+                                                "models them"])
+    first = {}
+    for equation in (ode.DEFAULT_EQUATION, "gilmore"):
+        try:
+            _, extrema = bubble_ode.solve(ode.scene_of(case, equation), np.array([0.0, case.time.t_end]))
+        except bubble_ode.OdeFailure as exc:
+            return _answer(case, ladder, None, {}, [f"no band: {exc}"])
+        turn = {kind: next((e for e in extrema if e[2] == kind), None) for kind in ("max", "min")}
+        first[equation] = {"max_radius_time": turn["max"] and turn["max"][0], "max_radius": turn["max"] and turn["max"][3],
+                           "collapse_time": turn["min"] and turn["min"][0], "min_radius": turn["min"] and turn["min"][3]}
+    km, gilmore = first[ode.DEFAULT_EQUATION], first["gilmore"]
+    notes = ["the ODE tier ignores the domain: free water"]
+    unbanded = set()
+    if km["max_radius"] and case.environment.gravity:
+        b = case.bubbles[0]
+        zeta = case.water.rho0 * case.environment.g * km["max_radius"] / float(ambient_pressure(case, b.z))
+        unbanded = set(BUBBLE_TARGETS) if zeta >= JET_ZETA[1] else {"min_radius"} if zeta >= JET_ZETA[0] else set()
+        notes.append(f"gravity: anisotropy zeta = rho g R_max / p_inf = {zeta:.2g}; the collapse makes a jet within the "
+                     f"bubble below {JET_ZETA[0]:g}, one that pierces it near the minimum up to {JET_ZETA[1]:g} and early "
+                     "above (Supponen et al., JFM 2016)")
+    quantities = {}
+    for q in BUBBLE_TARGETS:
+        if q in unbanded:
+            quantities[q] = {"low": None, "high": None, "how": "not given: the collapse of this scene is not spherical"}
+        elif km[q] is None or gilmore[q] is None:
+            quantities[q] = {"low": None, "high": None, "how": f"not reached by time.t_end ({case.time.t_end:g} s)"}
+        else:
+            d = abs(100.0 * (km[q] / gilmore[q] - 1.0))
+            quantities[q] = {"low": -d, "high": d, "how": "computed"}
+    return _answer(case, ladder, None, quantities, notes)
 
 
 def _get(case, dotted: str):

@@ -113,17 +113,36 @@ def test_a_target_nothing_meets_is_refused_naming_the_quantity_and_the_best_band
     finest = accuracy.band(cases.load("shock-tnt-8.3kg", {"model": "1d", "resolution.particles_per_radius": 5000}))
     assert field == "accuracy.peak_pressure" and "+-0.2 %" in message and "1d at 5000 cells" in message
     assert _worst(finest, "peak_pressure") > 0.2  # the committed ladder extrapolated to the schema's finest
-    with pytest.raises(cases.CaseError) as exc:  # the ODE tier has no band: the SPH's measured one is all there is
-        _pick("bubble-single", **{"accuracy.collapse_time": 0.01})
-    assert exc.value.errors[0][0] == "accuracy.collapse_time"
+    with pytest.raises(cases.CaseError) as exc:  # gravity makes the ODE's collapse unbanded; the SPH's is +11-14 %
+        _pick("bubble-single", **{"accuracy.min_radius": 0.01})
+    assert exc.value.errors[0][0] == "accuracy.min_radius"
 
 
-def test_a_bubble_target_picks_the_measured_sph_bubble_not_the_unmeasured_ode():
+def test_a_bubble_target_picks_the_ode_where_its_band_holds_and_the_measured_sph_where_not():
     chosen, record = _pick("bubble-single", **{"accuracy.collapse_time": 0.035})
+    assert chosen.model == "ode" and 0.0 < -record["band"]["collapse_time"]["low"] < 1.0  # Keller-Miksis against Gilmore
+    # bubble-single's gravity (zeta 1.3e-3) leaves the ODE's R_min unbanded: the SPH's measured band picks
+    chosen, record = _pick("bubble-single", **{"accuracy.min_radius": 0.15})
     level = next(iter(accuracy.LADDERS["sph-bubble"].levels))
     assert (chosen.model, record["resolution"]) == ("sph", pytest.approx(level))
-    assert record["band"]["collapse_time"]["low"] == accuracy.LADDERS["sph-bubble"].levels[level]["collapse_time"][0]
-    assert "not measured" in next(r["reason"] for r in record["rejected"] if r["candidate"] == "ode")
+    assert record["band"]["min_radius"]["low"] == accuracy.LADDERS["sph-bubble"].levels[level]["min_radius"][0]
+    assert "not spherical" in next(r["reason"] for r in record["rejected"] if r["candidate"] == "ode")
+
+
+def test_the_ode_band_is_the_spread_of_the_compressible_equations_on_the_case_s_own_scene():
+    """Computed, not looked up: it grows with the bubble's strength (the wall Mach number), and
+    gives nothing for several bubbles or a strongly anisotropic collapse."""
+    def spread(pressure, **env):
+        data = {"name": "own", "model": "ode", "time": {"t_end": 1.0}, "environment": {"depth": 50.0, **env},
+                "bubbles": [{"radius": 0.05, "pressure": pressure}]}
+        return accuracy.band(cases.load_dict(data))["quantities"]
+
+    weak, strong = spread(2e7)["min_radius"], spread(2e8)["min_radius"]
+    assert 0.0 < strong["high"] and strong["high"] > 3.0 * weak["high"] and strong["low"] == -strong["high"]
+    shallow_and_heavy = spread(2e8, gravity=True, g=90.0, depth=1.0)  # zeta = rho g R_max / p_inf above 0.1
+    assert all(q["low"] is None for q in shallow_and_heavy.values())
+    pair = accuracy.band(cases.load("bubble-pair-g1.66", {"model": "ode"}))
+    assert pair["quantities"] == {} and "several bubbles" in pair["notes"][0]
 
 
 def test_over_http_the_pick_is_estimated_refused_or_run_into_the_results_attributes(tmp_path):
@@ -161,3 +180,23 @@ def test_a_real_server_runs_a_target_and_its_downloads_name_the_pick(shared_serv
     line = next(x for x in client.get(f"/runs/{job['id']}/gauges", params={"format": "csv"}).text.splitlines()
                 if x.startswith("# selection:"))
     assert '"model":"empirical"' in line
+
+
+def test_a_scene_written_from_scratch_gets_the_numerics_its_band_was_measured_with():
+    """The stage defaults (cases/schema.py STAGE_DEFAULTS) are the numerics the ladders ran with: a
+    case that gives none gets the measured band, not the note that the band holds for the library's
+    numerics only; a case's own value wins, key by key, and then the band says it differs."""
+    shock = {"name": "own-charge", "time": {"t_end": 3e-4}, "charges": [{"mass": 1.0}],
+             "gauges": [{"name": "g", "r": 0.6, "z": 0.0}]}  # 1 kg: R0 = 53 mm, the gauge at 11 R0
+    band = accuracy.band(cases.load_dict(shock))
+    assert band["quantities"] and not any("numerics only" in n for n in band["notes"])
+    own = cases.load_dict(shock | {"numerics": {"viscosity": "delta"}})
+    assert own.numerics.viscosity == "delta" and own.numerics.shifting is False  # the rest still the stage's
+    assert any("numerics.viscosity" in n for n in accuracy.band(own)["notes"])
+    bubble = {"name": "own-bubble", "time": {"t_end": 1e-3}, "domain": {"shape": "sphere", "radius": 0.05},
+              "resolution": {"dx": 1e-3}, "bubbles": [{"radius": 2.5e-3, "pressure": 4e6, "density": 10.0}]}
+    case = cases.load_dict(bubble)
+    assert case.resolution.h_factor == 2.0 and case.numerics.alpha_switch
+    assert not any("h = 2 dx" in n or "viscosity" in n for n in accuracy.band(case)["notes"])
+    assert cases.load_dict(bubble | {"numerics": {"alpha": 0.04}}).numerics.alpha_min == 0.01  # alpha / 4
+    assert cases.load_dict(shock).numerics != case.numerics
