@@ -75,7 +75,8 @@ ALPHAS = {"tait": (0.0077, 0.004), "mg": (0.005,)}
 # (water, dx, numerics.alpha_min, sphere radius in R_max) of the runs with the compression switch
 # (numerics.alpha_switch)
 SWITCHED = (("tait", DX, 0.0, 4), ("tait", 0.8e-3, 0.0, 4), ("mg", DX, 0.0, 4), ("tait", DX, 0.005, 4),
-            ("tait", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 4), ("mg", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 8))
+            ("tait", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 4), ("mg", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 8),
+            ("mg", 0.6e-3, 0.005, 4))
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)

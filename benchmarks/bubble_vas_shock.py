@@ -5,7 +5,7 @@ radius, with the auto domain (symmetry plane through the charge, walls just far 
 t_end = 0.8 ms), run twice: VAS on (the default) and off. Printed: peak pressure and its time at
 the 1 m gauge, impulse of the gauge history, the largest difference between the two histories,
 the particle count of the products at the start and at the end, splits and merges, wall times.
-The Zamyshlyaev-Yakovlev peak for reference (references.md): 127 MPa at 1 m.
+The Zamyshlyaev-Yakovlev peak for reference (docs/references.md): 127 MPa at 1 m.
 
 Usage: .venv/bin/python benchmarks/bubble_vas_shock.py
 Writes benchmarks/bubble_vas_shock.txt and benchmarks/bubble_vas_shock.png. Measured on the

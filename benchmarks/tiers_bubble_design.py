@@ -1,5 +1,5 @@
 """Initial state of the library's spark-like bubbles (bubble-single, bubble-pair-g1.66,
-bubble-pair-g3.01), chosen with the energy balance of references.md and checked with the
+bubble-pair-g3.01), chosen with the energy balance of docs/references.md and checked with the
 Keller-Miksis solver of the ODE tier.
 
 Target (paper section 3, Li et al. 2019): R_max about 15 mm reached near 1.4 ms at about

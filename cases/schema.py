@@ -46,7 +46,7 @@ class Domain(_Strict):
         True,
         description="true: the sponge relaxes velocity, density and energy (an acoustic absorber that "
         "also holds the water at rest); false: density and energy only (a pressure-release absorber "
-        "that lets a bubble's net outflow into the layer, method.md §6)",
+        "that lets a bubble's net outflow into the layer, docs/method.md §7)",
     )
     sponge_far_field: bool = Field(
         False,
@@ -102,7 +102,7 @@ SPH_MAX_PER_RADIUS = 200.0  # a 2-D lattice beyond this is out of reach of any m
 
 class Resolution(_Strict):
     """Initial particle spacing: ``dx`` in metres, or ``particles_per_radius`` across the
-    smallest charge or bubble radius. ``h_factor`` = h/dx (method.md §2, default 1.3)."""
+    smallest charge or bubble radius. ``h_factor`` = h/dx (docs/method.md §2, default 1.3)."""
 
     dx: float | None = Field(None, gt=0.0, le=10.0, description="particle spacing, m")
     particles_per_radius: float | None = Field(
@@ -177,10 +177,10 @@ class Time(_Strict):
     t_end: float = Field(gt=0.0, le=10.0, description="end time, s")
     # The largest CFL number with which the library shock ran (RK4 and the predictor-corrector):
     # both blew up at 1.5 (benchmarks/stability_map.txt).
-    cfl: float = Field(0.25, gt=0.0, le=1.0, description="CFL number of the time-step rule (method.md §10); above 1 "
+    cfl: float = Field(0.25, gt=0.0, le=1.0, description="CFL number of the time-step rule (docs/method.md §10); above 1 "
                        "the library shock blows up within its first steps (benchmarks/stability_map.txt)")
     integrator: Literal["auto", "rk4", "pc"] = Field(
-        "auto", description="time integrator (method.md §10): rk4, the classical four-stage Runge-Kutta; pc, the "
+        "auto", description="time integrator (docs/method.md §10): rk4, the classical four-stage Runge-Kutta; pc, the "
         "two-stage predictor-corrector, half the right-hand sides; auto, pc for a charge and rk4 for gas bubbles or "
         "a remap (Case.integrator)")
     max_steps: int = Field(10_000_000, ge=1, le=10**9)
@@ -194,7 +194,7 @@ class Environment(_Strict):
 
 
 class Water(_Strict):
-    """Water equation of state (method.md §7). ``auto``: Mie-Grueneisen when the scene has a
+    """Water equation of state (docs/method.md §8). ``auto``: Mie-Grueneisen when the scene has a
     charge (shock stage), Tait when it has gas bubbles (bubble stage)."""
 
     eos: Literal["auto", "mie-gruneisen", "tait"] = "auto"
@@ -259,11 +259,11 @@ VAS_DAUGHTER_DENSITY_LIMIT = 0.2
 
 
 class VAS(_Strict):
-    """Volume adaptive scheme (method.md §8, P-10) on every gas phase (bubbles, JWL products).
+    """Volume adaptive scheme (docs/method.md §9, P-10) on every gas phase (bubbles, JWL products).
 
     A gas particle splits into four when its area V >= alpha_split V0 and merges with its nearest
     same-bubble neighbour when V < alpha_merge V0 (V0 = dx^2). Rule against split/merge cycling
-    (the open point of method.md §8): the thresholds bracket the daughters. A daughter's area is
+    (the open point of docs/method.md §9): the thresholds bracket the daughters. A daughter's area is
     V_m/4 rho_m/rho_d >= alpha_split V0 / (4 (1 + VAS_DAUGHTER_DENSITY_LIMIT)) = 0.333 V0 with
     the defaults, so alpha_merge must lie below that bound (validated); and a merge is only made
     with a partner for which the merged area stays below alpha_split V0, so a merged particle
@@ -288,11 +288,11 @@ class VAS(_Strict):
         return self
 
 
-ALPHA = 0.02  # the delta-SPH viscosity's alpha (method.md §4)
+ALPHA = 0.02  # the delta-SPH viscosity's alpha (docs/method.md §4)
 
 
 class Numerics(_Strict):
-    """Switches and constants of the delta+-SPH scheme (method.md §3-4). The field defaults are the
+    """Switches and constants of the delta+-SPH scheme (docs/method.md §3-5). The field defaults are the
     method's; a case takes its stage's (``STAGE_DEFAULTS``) for the keys it does not give."""
 
     delta: float = Field(0.1, ge=0.0, le=1.0, description="density diffusion coefficient")

@@ -1,8 +1,8 @@
-"""The HTTP API (design.md, "HTTP API"): queue runs, watch them, fetch their results.
+"""The HTTP API (docs/design.md, "The service"): queue runs, watch them, fetch their results.
 
 ``create_app(settings)`` builds the FastAPI app over a job table and a data folder; it runs no
 job itself (``service.server`` starts the executor beside it). The app never imports the
-solver, nor Numba (design.md pitfalls): a submitted case is assessed (dry-built, sized, checked)
+solver, nor Numba (docs/design.md, "Pitfalls"): a submitted case is assessed (dry-built, sized, checked)
 in a helper process (``service.estimator``), and results are read through ``store``'s one
 reader, ``store.open_group``, which gives the rows committed so far also of a run being written.
 Every error is a problem document (``service.problems``).

@@ -1,5 +1,5 @@
 """The API's helper process: ``service.checks.assess`` (which imports the solver, and so Numba)
-run outside the HTTP process (design.md pitfalls).
+run outside the HTTP process (docs/design.md, "Pitfalls").
 
 One spawned child answers one request at a time over a pipe. It is started with the app and
 restarted when it dies (within ``POLL_S``, or by the next request, which is then answered by the

@@ -1,4 +1,4 @@
-"""A job as the table stores it and the API shows it (design.md, "Jobs").
+"""A job as the table stores it and the API shows it (docs/design.md, "The service").
 
 Statuses are those of OGC API - Processes: ``accepted`` (queued), ``running``, ``successful``,
 ``failed``, ``dismissed`` (cancelled). ``version`` grows with every visible change of a job, and

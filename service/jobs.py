@@ -1,4 +1,4 @@
-"""The job table: the one source of truth about runs (design.md, "Jobs").
+"""The job table: the one source of truth about runs (docs/design.md, "The service").
 
 SQLite in WAL mode (``service.jobdb``), so the HTTP process and any number of worker processes
 read and write it at once. Clients submit, read, cancel and delete jobs here; workers claim them

@@ -1,4 +1,4 @@
-"""The worker side of the job table: leases (design.md, "Jobs").
+"""The worker side of the job table: leases (docs/design.md, "The service").
 
 A worker *claims* a job with a lease (``lease_owner``, ``lease_expires``) and keeps it by
 heartbeating; a job whose lease ran out (worker killed) is claimed again by the next worker,

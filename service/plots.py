@@ -1,5 +1,5 @@
 """PNG plots of a run's series: one panel per variable, one line per gauge or bubble; for gauge
-pressure of a shock case, optionally the empirical free-field curves of references.md."""
+pressure of a shock case, optionally the empirical free-field curves of docs/references.md."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def figure(group: str, ds: xr.Dataset, title: str, case=None) -> plt.Figure:
 
 
 def _empirical(ax, case, ds: xr.Dataset, tscale: float) -> None:
-    """Free-field histories for each gauge (references.md, "Shock wave"): ambient pressure plus
+    """Free-field histories for each gauge (docs/references.md, "Shock wave"): ambient pressure plus
     the Zamyshlyaev-Yakovlev (1973) history p = Pm exp(-t/theta), 0.368 Pm theta/t up to
     5 theta, and the same history with Cole's (1948) Pm and theta; the shock arrives at the
     empirical tier's arrival time (``empirical.arrival_time``: the front runs at the Rice-Walsh

@@ -8,8 +8,8 @@ from pathlib import Path
 from service.checks import Limits
 
 # Refuse (422, before queuing) cases whose estimated size (service.checks.assess) exceeds these.
-# The paper's shock case at its own resolution (10 particles per charge radius) has about
-# 540 000 particles (method.md section 11); the default allows ten times that. 16 GiB of
+# The paper's shock case at its own resolution (10 particles per charge radius) has
+# 529 000 particles (benchmarks/paper_domain.txt); the default allows ten times that. 16 GiB of
 # estimated memory leaves room for two such runs on a 32 GiB machine.
 MAX_PARTICLES = 5_000_000
 MAX_MEMORY_BYTES = 16 * 2**30

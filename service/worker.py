@@ -210,7 +210,7 @@ def main(data: str, lease_s: float = LEASE_S, threads: int | None = None, parent
     (queued again), and ends at once when that takes longer than a few seconds (the job's lease
     then expires and another worker resumes it). ``threads``: Numba threads of this worker's
     kernels (default all cores; with N workers on one machine, cores / N keeps threads x
-    processes <= cores, design.md pitfalls)."""
+    processes <= cores, docs/design.md, "Pitfalls")."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s[%(process)d] %(message)s")
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):

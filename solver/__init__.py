@@ -1,4 +1,4 @@
-"""axisph solver: the axisymmetric delta+-SPH model (method.md) and the fast model tiers.
+"""axisph solver: the axisymmetric delta+-SPH model (docs/method.md) and the fast model tiers.
 
 ``build(case) -> Model | TierModel``; ``run(model, sink, progress=None, should_stop=None) -> dict``;
 ``restore(case, state) -> Model``; ``estimate(case) -> {"n_particles", "memory_bytes"}``.

@@ -113,7 +113,7 @@ LADDERS = {
                "min_radius": (11.3, 11.3)},
     }),
 }
-# Supponen et al. (JFM 808, 2016): a collapse of anisotropy zeta = |grad p| R_max / dp below 1e-3
+# Supponen et al. (J. Fluid Mech. 2016; docs/references.md): a collapse of anisotropy zeta = |grad p| R_max / dp below 1e-3
 # keeps its jet inside the bubble; up to 0.1 the jet pierces it near the minimum, above it early.
 JET_ZETA = (1.0e-3, 0.1)
 # Zamyshlyaev-Yakovlev 127.1 and 53.1 MPa against 132.13 and 50.84 (shock_convergence.txt)

@@ -1,4 +1,4 @@
-"""``build(case)``: assemble a Model with only what the scene needs (method.md §1, §5-7, §11).
+"""``build(case)``: assemble a Model with only what the scene needs (docs/method.md §1, §6-8).
 
 * Resolution: ``dx`` or the smallest charge/bubble radius over ``particles_per_radius``;
   h = h_factor dx.
@@ -8,7 +8,7 @@
   the scene is symmetric about the plane through its charge, that plane as a mirror; or a sphere
   around the bubbles with a far-field layer outside its radius, no walls.
 * Initial state: square lattice at cell centres (first column at r = dx/2), ring mass
-  m = 2 pi rho r dx^2 (method.md §1); water at the hydrostatic pressure (with gravity) or the
+  m = 2 pi rho r dx^2 (docs/method.md §1); water at the hydrostatic pressure (with gravity) or the
   ambient pressure at the charge depth (without), its density from the inverse EOS; TNT products at
   e0 and the density that makes the discrete charge mass exact (instantaneous constant-volume
   detonation, p ~ 8.4 GPa at rho0); gas at (rho_g0, p_g0).
@@ -43,7 +43,7 @@ def spacing(case) -> float:
 
 
 def tait_sound_speed(case) -> float:
-    """Artificial sound speed of Tait water (method.md §7, P-7), unless the case gives one.
+    """Artificial sound speed of Tait water (docs/method.md §8, P-7), unless the case gives one.
 
     Rule: the water's density must vary by at most TAIT_DENSITY_VARIATION (2 %) under the largest
     pressure difference of the scene, dp = max(p_g0) - p_inf, i.e. c0^2 >= dp / (0.02 rho0), and

@@ -1,7 +1,7 @@
 """What an SPH run will cost before it runs: its time steps and its wall time on this machine.
 
 Steps. The run's step is the rule of ``solver.motion.time_step``, dt = C_CFL min_i min(h/(c_i +
-|u_i|), sqrt(h/|a_i|)) (method.md §10), so its step count is the integral of 1/dt(t) over the run.
+|u_i|), sqrt(h/|a_i|)) (docs/method.md §10), so its step count is the integral of 1/dt(t) over the run.
 The states that set dt(t) are the fastest of the scene, and the fast tier of the same scene has
 them: for a charge the 1-D spherical tier (``solver.tiers.spherical``; its cells' c and u: the
 detonation products' sound speed at first, later the water behind the front), for bubbles the

@@ -1,4 +1,4 @@
-"""The fluid domain of an SPH model (method.md §1, §6): its extent and its lattices.
+"""The fluid domain of an SPH model (docs/method.md §1, §7): its extent and its lattices.
 
 * Extent (``extents``): explicit; or ``size = "auto"`` (``auto_domain``), with walls, sponge
   layers and, where the scene is symmetric about the plane through its charge
@@ -24,7 +24,7 @@ from solver.tiers import empirical
 # 1-D tier (tests/solver/test_auto_domain.py). A reflected wave is slower than the front that made it.
 AUTO_WAVE_SPEED_FACTOR = 1.25
 FRONT_MARGIN = 1.1
-SPONGE_CELLS = 10  # default sponge width in dx (method.md §6, paper ref. [23])
+SPONGE_CELLS = 10  # default sponge width in dx (docs/method.md §7, paper ref. [23])
 
 
 def mirror_plane(case) -> float:
@@ -81,7 +81,7 @@ def z_m_round(z: float, dx: float, origin: float, down: bool) -> float:
 
 
 def lattice(dx: float, r_max: float, z_min: float, z_max: float) -> tuple[np.ndarray, np.ndarray]:
-    """Cell-centre lattice of the fluid box (method.md §1)."""
+    """Cell-centre lattice of the fluid box (docs/method.md §1)."""
     nr = int(round(r_max / dx))
     nz = int(round((z_max - z_min) / dx))
     r = (np.arange(nr) + 0.5) * dx
@@ -91,7 +91,7 @@ def lattice(dx: float, r_max: float, z_min: float, z_max: float) -> tuple[np.nda
 
 
 def wall_lattice(dx, h, r_max, z_min, z_max, walls) -> tuple[np.ndarray, np.ndarray]:
-    """Fixed wall particles (method.md §6), ceil(2h/dx) layers thick, on the lattice of the fluid;
+    """Fixed wall particles (docs/method.md §7), ceil(2h/dx) layers thick, on the lattice of the fluid;
     the bottom and top walls reach across the axis (r < 0) so that axis mirrors see them too."""
     layers = int(math.ceil(2.0 * h / dx))
     lo, hi = -layers * dx, r_max + (layers * dx if "outer" in walls else 0.0)

@@ -1,4 +1,4 @@
-"""Equations of state (method.md §7): p(rho, e), its inverse rho(p, e), and the sound speed.
+"""Equations of state (docs/method.md §8): p(rho, e), its inverse rho(p, e), and the sound speed.
 
 Every material is a row of the model's material table: a kind (one of the constants below) and
 a parameter vector ``par`` (float64, length ``NPAR``). The jitted functions dispatch on the kind,
@@ -9,17 +9,17 @@ Parameter layouts (index: meaning):
 * ``MIE_GRUNEISEN`` (P-4, P-5): 0 rho0, 1 C, 2 S1, 3 S2, 4 S3, 5 gamma0, 6 a.
   Constants: rho0 = 1000, C = 1480 m/s, S1 = 2.56, S2 = -1.986, S3 = 0.2268, gamma0 = 0.4934,
   a = 0 -- the water set used with LS-DYNA's *EOS_GRUNEISEN (Steinberg's water, sign of S2 as
-  LS-DYNA writes it; method.md §7 warns that S2 = +1.986 makes the denominator vanish near
+  LS-DYNA writes it; docs/method.md §8 warns that S2 = +1.986 makes the denominator vanish near
   mu = 0.42). Checked against the Rice & Walsh water Hugoniot in tests/solver/test_eos.py: it is
   stiffer by +2.8 % at 0.1 GPa, +9.8 % at 1.5 GPa (the worst), +4.9 % at 8.3 GPa, inside the
-  10-15 % that references.md allows ("Water shock Hugoniot").
+  10-15 % that docs/references.md allows ("Water shock Hugoniot").
 * ``JWL`` (P-6): 0 rho0, 1 A, 2 B, 3 R1, 4 R2, 5 omega. TNT: 1630, 371.2e9, 3.231e9, 4.15, 0.95,
-  0.30 (method.md §7; Dobratz & Crawford, LLNL Explosives Handbook).
+  0.30 (docs/method.md §8; Dobratz & Crawford, LLNL Explosives Handbook).
 * ``TAIT`` (P-7): 0 rho0, 1 c0 (artificial sound speed), 2 gamma (7.15), 3 p_b (background).
 * ``POLYTROPIC`` (P-8): 0 rho_g0, 1 p_g0, 2 gamma (1.25).
 
 The Grueneisen term is written with E = rho0 e (energy per unit reference volume): the paper's
-"(gamma0 + a mu) e" with e per unit mass is dimensionally a pressure only that way (method.md §7).
+"(gamma0 + a mu) e" with e per unit mass is dimensionally a pressure only that way (docs/method.md §8).
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def _dp_drho(kind, par, rho, e):
 
 @njit(cache=True)
 def sound_speed(kind, par, rho, e):
-    """Isentropic sound speed, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho (method.md §7).
+    """Isentropic sound speed, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho (docs/method.md §8).
 
     Floored at 1 % of the material's reference sound speed scale so that a particle in deep
     tension never gets an imaginary or zero speed (the time step would then ignore it)."""

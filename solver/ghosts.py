@@ -5,12 +5,12 @@ The particles a stage sums over are laid out as one "extended" structure of arra
 particle a mirror copies (-1 for walls) and ``sr``, ``sz`` the signs a mirror applies to radial
 and axial vector components.
 
-* Axis mirrors (P-11, method.md §5): every real particle with r < 2h gets a mirror at (-r, z)
+* Axis mirrors (P-11, docs/method.md §6): every real particle with r < 2h gets a mirror at (-r, z)
   with the same m, h, rho, p, e, phase and V, u_z kept and u_r -> -u_r.
 * Symmetry plane z = z_m (``domain.size = "auto"`` for a scene symmetric about its charge):
   the same construction across the plane, (r, 2 z_m - z) with u_z -> -u_z, and the corner copy
   (-r, 2 z_m - z) for particles near both.
-* Walls (Adami, Hu & Adams 2012; method.md §6): fixed particles at least 2h thick whose pressure
+* Walls (Adami, Hu & Adams 2012; docs/method.md §7): fixed particles at least 2h thick whose pressure
   is the Shepard average of the fluid around them plus the hydrostatic correction,
   p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf with a_w = 0,
   their density from the inverse EOS of the wall material (the water), zero velocity; a wall
@@ -106,7 +106,7 @@ def fill(ext, ph, kind, src, sr, sz, y, p, c, m, phase, z_m):
 
 @njit(cache=True, parallel=True)
 def wall_state(ext, kind, ptr, nbr, h, gravity, wall_mat, mat_kind, mat_par, p_ref, rho_ref, dx):
-    """Adami wall pressure, density and sound speed for every WALL entry (method.md §6); the
+    """Adami wall pressure, density and sound speed for every WALL entry (docs/method.md §7); the
     ambient state p_ref - rho_ref g z for a wall particle without fluid neighbours."""
     ne = ext.shape[1]
     first = ne - wall_mat.shape[0]

@@ -20,7 +20,7 @@ from solver.kernel import f
 
 DET_MIN = 1.0e-2  # |det M| below this (M = I on a full lattice) -> L = I; see module docstring
 # Fast-math flags without 'nnan'/'ninf': reassociation lets LLVM vectorise the pair sums, while
-# NaN and infinity still propagate to the blow-up check (design.md pitfalls).
+# NaN and infinity still propagate to the blow-up check (docs/design.md, "Pitfalls").
 FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 # Rows of the gradient array G of pass 1: the renormalisation matrix L, the corrected density

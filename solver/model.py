@@ -1,7 +1,7 @@
 """The state of a run: particles as a structure of arrays, and the model that owns them.
 
 Particle arrays have exactly ``n`` entries; adding or removing particles (the volume adaptive
-scheme, method.md §8) replaces the arrays through ``Particles.take`` / ``Particles.concat``, so
+scheme, docs/method.md §9) replaces the arrays through ``Particles.take`` / ``Particles.concat``, so
 every kernel sees plain contiguous arrays.
 """
 
@@ -17,7 +17,7 @@ STATE_ROWS = ("r", "z", "ur", "uz", "rho", "e")  # the integrated state, one row
 
 @dataclass
 class Particles:
-    """Real fluid particles (rings), method.md §1. ``y`` holds the integrated state, one
+    """Real fluid particles (rings), docs/method.md §1. ``y`` holds the integrated state, one
     contiguous row per field (``STATE_ROWS``); ``m`` the ring mass, ``p`` and ``c`` the pressure
     and sound speed of the last EOS refresh, ``mat`` the index into the model's material table,
     ``bubble`` the gas body a particle belongs to (-1 for water)."""

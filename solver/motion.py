@@ -1,5 +1,5 @@
 """Per-particle update kernels: EOS refresh, time step, state updates with axis reflection,
-particle shifting and sponge-layer relaxation (method.md §3-6, §9).
+particle shifting and sponge-layer relaxation (docs/method.md §5, §7, §8, §10).
 
 Only the kernels with real work per particle (EOS, shifting) run in parallel; the memory-bound
 one-line loops are serial: each parallel region ends in a barrier, and on a shared 2-core machine a
@@ -20,7 +20,7 @@ from solver.kernel import f, w
 @njit(cache=True, parallel=True)
 def refresh_eos(rho, e, mat, mat_kind, mat_par, p, c, phase, sound):
     """p_i = p(rho_i, e_i) and, when ``sound``, c_i = c(rho_i, e_i) of each particle's material
-    (method.md §7), and the phase flag eos.phase_of(kind) of each particle."""
+    (docs/method.md §8), and the phase flag eos.phase_of(kind) of each particle."""
     for i in prange(rho.shape[0]):
         k = mat_kind[mat[i]]
         par = mat_par[mat[i]]
@@ -32,7 +32,7 @@ def refresh_eos(rho, e, mat, mat_kind, mat_par, p, c, phase, sound):
 
 @njit(cache=True)
 def time_step(c, ur, uz, dur, duz, h, cfl):
-    """dt = C_CFL min_i min(h/(c_i + |u_i|), sqrt(h/|a_i|)) (method.md §9)."""
+    """dt = C_CFL min_i min(h/(c_i + |u_i|), sqrt(h/|a_i|)) (docs/method.md §10)."""
     n = c.shape[0]
     best = np.full(n, np.inf)
     for i in prange(n):
@@ -63,7 +63,7 @@ def advance(out, base, rates, a, z_m):
 
 @njit(cache=True)
 def reflect(y, z_m):
-    """No particle crosses the axis (method.md §5) or the symmetry plane z = z_m: a particle the
+    """No particle crosses the axis (docs/method.md §6) or the symmetry plane z = z_m: a particle the
     update put at r < 0 is reflected, r -> -r, u_r -> -u_r (likewise in z). Returns the count."""
     n = y.shape[1]
     hits = np.zeros(n, np.int64)
@@ -92,13 +92,13 @@ def max_displacement(y, r0, z0):
 
 @njit(cache=True, parallel=True)
 def shift(n, ext, ptr, nbr, h, dx0, coef, cap, z_m):
-    """Particle shifting of delta+-SPH (method.md §4):
+    """Particle shifting of delta+-SPH (docs/method.md §5):
     dr_i = -C Ma (2h)^2 sum_j [1 + R (W_ij / W(dx))^n] grad_i W_ij V_j, R = 0.2, n = 4,
     over all neighbours, both phases and walls (so particles keep off walls), with ``coef`` =
     C Ma (2h)^2. Each shift is capped at ``cap`` (a fraction of dx0) and never moves a particle
     across the axis or the plane z_m. Returns (dr, dz) for the real particles.
 
-    method.md §4 sums over same-phase neighbours only and removes the component normal to the
+    the specification sums over same-phase neighbours only and removes the component normal to the
     interface for a particle with other-phase neighbours. This project sums over both phases and
     keeps the whole shift (measured 2026-12-15, tests/solver/test_bubble.py's CYCLE at dx = 1 mm):
     with the same-phase rule the water within 2h of a bubble cannot be shifted along the interface
@@ -163,7 +163,7 @@ def _sponge_depth(r, z, r_max, z_min, z_max, width, walls):
 @njit(cache=True)
 def sponge(y, mat, mat_kind, mat_par, dt, r_max, z_min, z_max, width, walls, sigma_max, p_ref, rho_ref, gravity,
            velocity, amp, z_c):
-    """Sponge layers next to the walls (method.md §6): inside a layer of width L_s, relax
+    """Sponge layers next to the walls (docs/method.md §7): inside a layer of width L_s, relax
     u -> 0 and (rho, e) -> the ambient state with rate sigma = sigma_max s^2, s in [0, 1] the
     depth into the layer (0 at its inner edge, 1 at the wall), applied as the exact exponential
     factor exp(-sigma dt) so it is unconditionally stable. ``walls`` flags (outer, bottom, top).

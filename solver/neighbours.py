@@ -1,4 +1,4 @@
-"""Cell-list neighbour search (method.md §2): square cells of side 2h (the kernel support), a
+"""Cell-list neighbour search (docs/method.md §2): square cells of side 2h (the kernel support), a
 counting sort of particle indices by cell, and the 3x3 block of cells around a point. The block
 misses pairs between 2h and the list radius 2.25h, which can come within 2h before the lists are
 rebuilt (an open question, docs/method.md §2).

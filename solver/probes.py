@@ -1,4 +1,4 @@
-"""What the users read (method.md §10): gauge pressures, bubble histories, diagnostics."""
+"""What the users read (docs/method.md §11): gauge pressures, bubble histories, diagnostics."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from solver.neighbours import cell_of
 def gauge_pressure(gr, gz, ext, ph, kind, h, start, order, x0, z0, size, nx, nz):
     """Shepard-normalised kernel interpolation of the water pressure at the gauges,
     p(g) = sum_j p_j W_gj V_j / sum_j W_gj V_j over water particles (real and mirror) within 2h
-    (method.md §10); NaN where a gauge has no water neighbour. The candidates are those of the 3x3
+    (docs/method.md §11); NaN where a gauge has no water neighbour. The candidates are those of the 3x3
     block of the step's cells ``start, order`` (solver.step.Stage: built where the particles
     were when the neighbour lists were, of side 2h), so no cell list is built per sample."""
     x, y, pe, va = ext[X], ext[Z], ext[P], ext[V]
@@ -41,7 +41,7 @@ def gauge_pressure(gr, gz, ext, ph, kind, h, start, order, x0, z0, size, nx, nz)
 def bubble_rows(parts, n_bubbles: int, sym: float = 1.0, z_m: float = np.nan) -> dict[str, np.ndarray]:
     """Per gas body and in total (last column): volume V = sum 2 pi r_i V_i = sum m_i / rho_i
     (P-12), maximum and mass-weighted mean gas pressure, volume-weighted centroid z, particle
-    count (method.md §10). Empty bodies give volume 0 and NaN pressures/centroid. With a
+    count (docs/method.md §11). Empty bodies give volume 0 and NaN pressures/centroid. With a
     symmetry plane z_m (``sym`` = 2) volume and count are those of the whole body and its
     centroid lies on the plane."""
     gas = parts.bubble >= 0
@@ -70,7 +70,7 @@ def bubble_rows(parts, n_bubbles: int, sym: float = 1.0, z_m: float = np.nan) ->
 
 
 def diagnostics_row(model, dt: float) -> dict[str, float]:
-    """Totals of the real particles (method.md §10): mass, energy (kinetic + internal), counts;
+    """Totals of the real particles (docs/method.md §11): mass, energy (kinetic + internal), counts;
     mass and energy of the whole scene when a symmetry plane halves it."""
     P = model.parts
     c = model.counters

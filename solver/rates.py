@@ -11,9 +11,9 @@ Two neighbour passes per evaluation, both gathers over the real particles: pass 
      du/dt   = -<grad p>_i / rho_i + g + Pi_i
      de/dt   = -(p_i / rho_i) (<div u>_i + u_r,i / r_i) + H_i
    with p_b the ambient pressure at z = 0 (a constant: the continuous gradient is unchanged, the
-   discrete background term that makes the square lattice shear-unstable is gone; method.md §3).
+   discrete background term that makes the square lattice shear-unstable is gone; docs/method.md §3).
 
-   Dissipation (``Params.scheme``; method.md §4), over same-phase fluid pairs:
+   Dissipation (``Params.scheme``; docs/method.md §4), over same-phase fluid pairs:
    * DELTA: D_i = delta h sum_j cbar_ij psi_ij . grad_i W_ij V_j,
      psi_ij = 2 (rho_j - rho_i)(x_j - x_i)/|x_ij|^2 - (<grad rho>_i + <grad rho>_j);
      Pi_i = sum_j (2 rho_j/(rho_i + rho_j)) alpha h cbar_ij pi_ij grad_i W_ij V_j,
@@ -38,7 +38,7 @@ Two neighbour passes per evaluation, both gathers over the real particles: pass 
 
    Pairs of different phases (walls excluded) carry no dissipation term; the neighbour's pressure
    and velocity enter both sums through the interface state of the acoustic Riemann problem
-   along e (impedances Z = rho c; the coupling P-2 leaves open, method.md §3):
+   along e (impedances Z = rho c; the coupling P-2 leaves open, docs/method.md §3):
      p* = (Z_j p_L + Z_i p_R + Z_i Z_j (u_L - u_R)) / (Z_i + Z_j),
      u* = (Z_i u_L + Z_j u_R + p_L - p_R) / (Z_i + Z_j).
    In the shock stage the states are the particles' own and the neighbour is reflected through

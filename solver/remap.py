@@ -13,7 +13,7 @@ centre x_c = (0, z_c):
 * rho, e and the radial velocity u: linear interpolation between the 1-D cell midpoints of the
   particle's own material (constant beyond the last midpoint of that material: beyond the 1-D
   window the water is undisturbed); u along (x - x_c)/R, so u_r = u r/R, u_z = u (z - z_c)/R;
-* mass m = 2 pi rho r dx^2 (method.md §1), the products' density scaled by one factor so that
+* mass m = 2 pi rho r dx^2 (docs/method.md §1), the products' density scaled by one factor so that
   their mass is the charge's, as ``solver.build`` does for the detonated charge.
 
 The model's clock starts at the 1-D time of that state; the gauge and bubble rows before it are

@@ -9,7 +9,7 @@ pass 2 (rates). ``Stepper.step()`` advances the model by one step with ``Case.in
 * ``pc``: a two-stage predictor-corrector (explicit midpoint), half the right-hand sides, for a
   charge, whose shock errors it gives as RK4 does (benchmarks/integrator.txt).
 
-After the full step: axis reflections (counted), particle shifting (method.md §4), sponge
+After the full step: axis reflections (counted), particle shifting (docs/method.md §5), sponge
 relaxation (§6), and the blow-up check.
 """
 
@@ -23,7 +23,7 @@ from numba import njit
 from solver import farfield, ghosts, gradients, kernel, motion, neighbours, probes, quiet, rates, vas
 from solver.model import Model
 
-SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, method.md §4)
+SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, docs/method.md §5)
 DT_COLLAPSE = 1.0e-4  # a step below this fraction of the first step counts as a blow-up
 # Neighbour lists and mirror sets are built once per step with radius 2h + SKIN h and reused by
 # every stage while no particle has moved more than SKIN h / 2 since (checked, else rebuilt).
@@ -188,7 +188,7 @@ class Stepper:
             motion.sponge(y, P.mat, m.mat_kind, m.mat_par, dt, m.box[0], m.box[1], m.box[2], sp["width"],
                           self.sponge_walls, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"],
                           amp, z_c)
-        self.adapt()  # split/merge of gas particles after the full step (method.md §8)
+        self.adapt()  # split/merge of gas particles after the full step (docs/method.md §9)
         if self.records:  # the volumes as the bubble histories see them (after split/merge)
             rows = farfield.record(m, m.t + dt)
             if self.boundary is not None:
@@ -238,7 +238,7 @@ class Stepper:
         return out
 
     def _shift(self, y):
-        """Particle shifting after the full step (method.md §4)."""
+        """Particle shifting after the full step (docs/method.md §5)."""
         if not self.model.case.numerics.shifting:
             return
         P = self.model.parts

@@ -1,4 +1,4 @@
-"""Volume adaptive scheme (method.md §8, P-10): split and merge of gas particles.
+"""Volume adaptive scheme (docs/method.md §9, P-10): split and merge of gas particles.
 
 Checked for every gas particle (bubble gas and JWL detonation products) at the end of each step,
 on the state after shifting and sponge, with V = m / (2 pi r rho) (P-9) and V0 = dx^2:
@@ -14,7 +14,7 @@ on the state after shifting and sponge, with V = m / (2 pi r rho) (P-9) and V0 =
   field, and with it in the sum a split at the interface changed the bubble's volume sum m/rho.
   Two guards, both documented choices of this project:
   - a_r = min(a, r_m/2) (and a_z = min(a, (z_m - z_mirror)/2) next to a symmetry plane): no
-    daughter at r <= 0 (method.md §8) or across the plane; the masses still sum to m_m because the
+    daughter at r <= 0 (docs/method.md §9) or across the plane; the masses still sum to m_m because the
     offsets stay symmetric;
   - |rho_d / rho_m - 1| <= VAS_DAUGHTER_DENSITY_LIMIT (0.2): a limiter on the reconstruction, active
     only where the pressure changes by more than ~25 % over a quarter particle spacing (a shock in
@@ -29,7 +29,7 @@ on the state after shifting and sponge, with V = m / (2 pi r rho) (P-9) and V0 =
   (P-10). Candidates claim partners in index order, so each particle takes part in at most one
   merge per step; a candidate whose partner was taken waits for the next step.
 
-No cycling (the open point of method.md §8, settled in ``cases.schema.VAS``): daughters are born
+No cycling (the open point of docs/method.md §9, settled in ``cases.schema.VAS``): daughters are born
 with V_d >= alpha_split V0 / 4.8 > alpha_merge V0 and a merged particle with V < alpha_split V0,
 so only the flow itself moves a particle from one threshold to the other, and a particle leaves
 the band [alpha_merge, alpha_split) V0 only between the end of one step and the next check, or

@@ -7,8 +7,8 @@ All three equations are written in one form, linear in the wall accelerations A_
 
 where U = R', d_kj the centre distance, and (m, f, s) per equation (``_terms``); the sum is the
 pressure radiated by bubble j at bubble k's centre divided by rho (the primary Bjerknes coupling
-of references.md, "Two bubbles"). The gas is polytropic, p_B = p_g0 (R0/R)^(3 gamma)
-(method.md P-8), the far field is at the hydrostatic pressure of each bubble's centre.
+of docs/references.md, "Two bubbles"). The gas is polytropic, p_B = p_g0 (R0/R)^(3 gamma)
+(P-8, docs/method.md §8), the far field is at the hydrostatic pressure of each bubble's centre.
 
 Time integration: a stiff-capable scipy integrator with error control (the collapse of a nearly
 empty bubble is stiff), LSODA by default (Adams/BDF with automatic switching), stepped one step
@@ -48,7 +48,7 @@ class Scene:
     """Bubbles on the axis in an unbounded liquid. Arrays have one entry per bubble.
 
     ``p_inf``: ambient (hydrostatic) pressure at each centre; ``rho``, ``c``: liquid density and
-    sound speed (the Tait constant B = rho c^2 / n of method.md P-7 for Gilmore)."""
+    sound speed (the Tait constant B = rho c^2 / n of P-7, docs/method.md §8, for Gilmore)."""
 
     radius: np.ndarray
     pressure: np.ndarray
@@ -75,12 +75,12 @@ class Scene:
         return self.radius.size
 
     def gas_pressure(self, R):
-        """Polytropic gas, p_B = p_g0 (R0/R)^(3 gamma) (method.md P-8; references.md)."""
+        """Polytropic gas, p_B = p_g0 (R0/R)^(3 gamma) (P-8, docs/method.md §8; docs/references.md)."""
         return self.pressure * (self.radius / R) ** (3.0 * self.gamma)
 
 
 def _terms(scene: Scene, R, U):
-    """(m, f, s) of each equation (references.md, "Bubble"; no viscosity, no surface tension):
+    """(m, f, s) of each equation (docs/references.md, "Bubble"; no viscosity, no surface tension):
 
     * Rayleigh-Plesset R A + 3/2 U^2 = (p_B - p_inf)/rho: m = R, s = 1.
     * Keller-Miksis (1 - U/c) R A + 3/2 (1 - U/(3c)) U^2 = (1 + U/c)(p_B - p_inf)/rho
@@ -158,13 +158,13 @@ def energy(scene: Scene, R, U) -> np.ndarray:
 
 def rayleigh_collapse_time(max_radius: float, rho: float, dp: float) -> float:
     """Rayleigh collapse time of an empty bubble, t_c = 0.915 R_max sqrt(rho / dp)
-    (references.md)."""
+    (docs/references.md)."""
     return 0.915 * max_radius * np.sqrt(rho / dp)
 
 
 def energy_balance_pressure(x: float, gamma: float) -> float:
     """p_g0 / p_inf for a bubble starting at rest at R0 = x R_max that just reaches R_max
-    (polytropic gas, no losses; references.md):
+    (polytropic gas, no losses; docs/references.md):
     p_g0/p_inf = (gamma - 1)(1 - x^3) / (x^3 (1 - x^(3 (gamma - 1))))."""
     return (gamma - 1.0) * (1.0 - x**3) / (x**3 * (1.0 - x ** (3.0 * (gamma - 1.0))))
 

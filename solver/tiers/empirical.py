@@ -1,7 +1,7 @@
 """Empirical fits for TNT in free water: shock wave (Zamyshlyaev-Yakovlev, Cole) and bubble.
 
 Pure numpy formulas, SI units throughout (kg, m, s, Pa). Every fit is quoted in
-``shared/docs/references.md`` ("Shock wave (free field, TNT)" and "Bubble (TNT, free field)");
+``docs/references.md`` ("Shock wave (free field, TNT)" and "Bubble (TNT, free field)");
 W is the TNT mass, R the stand-off from the charge centre, R0 the charge radius.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 from solver.eos import charge_radius
 
 
-# Ranges in R/R0 of the fits (references.md).
+# Ranges in R/R0 of the fits (docs/references.md).
 ZY_NEAR = (6.0, 12.0)
 ZY_FAR = (12.0, 240.0)
 COLE_MIN = 10.0
@@ -30,7 +30,7 @@ _ZY_ENERGY = 0.5 * (1.0 - np.exp(-2.0)) + ZY_TAIL**2 * (1.0 - 1.0 / ZY_END)
 
 
 def zy_peak(mass: float, distance):
-    """Zamyshlyaev-Yakovlev peak pressure (Pa) at stand-off(s) ``distance`` (references.md):
+    """Zamyshlyaev-Yakovlev peak pressure (Pa) at stand-off(s) ``distance`` (docs/references.md):
     44.1 (W^(1/3)/R)^1.5 MPa for R/R0 <= 12, 52.4 (W^(1/3)/R)^1.13 MPa beyond."""
     scaled = np.cbrt(mass) / np.asarray(distance, dtype=float)
     near = np.asarray(distance) / charge_radius(mass) <= ZY_NEAR[1]
@@ -38,7 +38,7 @@ def zy_peak(mass: float, distance):
 
 
 def zamyshlyaev_yakovlev(mass: float, distance: float, rho_c: float) -> dict:
-    """Zamyshlyaev & Yakovlev (1973) shock parameters (references.md): peak Pm (``zy_peak``),
+    """Zamyshlyaev & Yakovlev (1973) shock parameters (docs/references.md): peak Pm (``zy_peak``),
     theta = 0.084 W^(1/3) (W^(1/3)/R)^(-0.23) ms. Impulse and energy flux are the integrals of
     the fit's own history up to 5 theta (``zy_history``): I = int p dt, E = int p^2 dt / (rho c),
     with ``rho_c`` the acoustic impedance of water (kg/m^2/s). Outside 6 <= R/R0 <= 240 the
@@ -58,7 +58,7 @@ def zamyshlyaev_yakovlev(mass: float, distance: float, rho_c: float) -> dict:
 
 def rice_walsh_speed(pressure, rho0: float = 1000.0):
     """Shock speed in water for a shock pressure p (Pa): the Rice & Walsh (1957) Hugoniot of
-    references.md, U_s = 1483 + 25306 log10(1 + u_p/5190) m/s with p = rho0 U_s u_p, solved for
+    docs/references.md, U_s = 1483 + 25306 log10(1 + u_p/5190) m/s with p = rho0 U_s u_p, solved for
     u_p by Newton's method: p(u_p) is increasing and convex and the start u_p = p/(rho0 1483) lies
     above the root, so the iterates decrease monotonically to it (30 reach round-off)."""
     p = np.asarray(pressure, dtype=float)
@@ -106,7 +106,7 @@ def front_radius(mass: float, t: float, rho0: float = 1000.0) -> float:
 
 
 def cole(mass: float, distance: float) -> dict:
-    """Cole (1948), SI form (references.md): Pm = 52.16 (W^(1/3)/R)^1.13 MPa,
+    """Cole (1948), SI form (docs/references.md): Pm = 52.16 (W^(1/3)/R)^1.13 MPa,
     theta = 0.0925 W^(1/3) (W^(1/3)/R)^(-0.22) ms, I = 5760 W^(1/3) (W^(1/3)/R)^0.89 Pa s,
     E = 84.4 W^(1/3) (W^(1/3)/R)^2.05 kJ/m^2; valid beyond about 10 R0."""
     w3 = np.cbrt(mass)
@@ -121,7 +121,7 @@ def cole(mass: float, distance: float) -> dict:
 
 def zy_history(t: np.ndarray, peak: float, theta: float) -> np.ndarray:
     """Excess pressure of the Zamyshlyaev-Yakovlev history at times ``t`` after the shock's
-    arrival (references.md): Pm exp(-t/theta) for 0 <= t <= theta, 0.368 Pm theta/t for
+    arrival (docs/references.md): Pm exp(-t/theta) for 0 <= t <= theta, 0.368 Pm theta/t for
     theta < t <= 5 theta. The fit says nothing before arrival or after 5 theta; both are 0 here
     (the pressure is back to ambient), a jump of 0.368/5 = 7 % of Pm at 5 theta."""
     t = np.asarray(t, dtype=float)
@@ -134,7 +134,7 @@ def zy_history(t: np.ndarray, peak: float, theta: float) -> np.ndarray:
 
 
 def fit_warnings(mass: float, distance: float) -> list[str]:
-    """Where a stand-off lies outside a shock fit's range (references.md): Zamyshlyaev-Yakovlev
+    """Where a stand-off lies outside a shock fit's range (docs/references.md): Zamyshlyaev-Yakovlev
     6 <= R/R0 <= 240, Cole R/R0 >= 10."""
     ratio = distance / charge_radius(mass)
     out = []
@@ -149,12 +149,12 @@ def fit_warnings(mass: float, distance: float) -> list[str]:
 
 
 def bubble_period(mass: float, depth: float) -> float:
-    """First bubble period of a TNT charge at depth H (Cole/Willis, references.md):
+    """First bubble period of a TNT charge at depth H (Cole/Willis, docs/references.md):
     T = 2.11 W^(1/3) / (H + 10.1)^(5/6) s."""
     return 2.11 * np.cbrt(mass) / (depth + 10.1) ** (5.0 / 6.0)
 
 
 def bubble_max_radius(mass: float, depth: float) -> float:
-    """Maximum bubble radius of a TNT charge at depth H (Cole/Willis, references.md):
+    """Maximum bubble radius of a TNT charge at depth H (Cole/Willis, docs/references.md):
     R_max = 3.38 W^(1/3) / (H + 10.1)^(1/3) m."""
     return 3.38 * np.cbrt(mass) / (depth + 10.1) ** (1.0 / 3.0)

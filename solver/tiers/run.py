@@ -16,7 +16,7 @@ Cole/Willis bubble period and maximum radius. The gauge history is the Zamyshlya
 
 Arrival model of the empirical shock (``empirical.arrival_time``): the front leaves the charge
 surface at t = 0 and runs at the Rice-Walsh shock speed of the local Zamyshlyaev-Yakovlev peak
-(references.md), t_a = int_R0^R dr / U_s(Pm(r)). The front is supersonic near the charge
+(docs/references.md), t_a = int_R0^R dr / U_s(Pm(r)). The front is supersonic near the charge
 (U_s = 1.65 km/s at the 127 MPa of the 8.3 kg case's 1 m gauge, 3.5 km/s at the charge surface
 with the fit extrapolated below 6 R0), so for that gauge t_a = 0.462 ms where the acoustic
 estimate (R - R0)/c0 gives 0.604 ms; both are in the attributes (``arrival_time``,
@@ -50,7 +50,7 @@ class TierModel:
 
 
 def ambient_pressure(case, z):
-    """Ambient absolute pressure at height z (method.md section 7, hydrostatics): with gravity
+    """Ambient absolute pressure at height z (hydrostatics, docs/method.md §8): with gravity
     p_inf(z) = p_atm + rho0 g (H - z); without gravity the whole scene is at the pressure of its
     origin, p_atm + rho0 g H (as the SPH solver's ``Model.p_ref``)."""
     env = case.environment

@@ -1,4 +1,4 @@
-"""Shock factors of naval practice (references.md, "Shock wave"): every result with a charge
+"""Shock factors of naval practice (docs/references.md, "Shock wave"): every result with a charge
 and a gauge carries them, whatever the model tier (``shock_factors`` builds the root attribute)."""
 
 from __future__ import annotations
@@ -7,14 +7,14 @@ import math
 
 
 def shock_factor(mass: float, distance: float) -> float:
-    """Hull-shock factor SF = sqrt(W) / R in kg^(1/2)/m (references.md), W the TNT mass in kg and
+    """Hull-shock factor SF = sqrt(W) / R in kg^(1/2)/m (docs/references.md), W the TNT mass in kg and
     R the stand-off in m."""
     return math.sqrt(mass) / distance
 
 
 def keel_shock_factor(sf: float, attack_angle: float) -> float:
     """Keel-shock factor SF (1 + sin alpha) / 2 for an attack angle alpha in radians, the angle
-    between the keel plane and the line from the charge to the target (references.md)."""
+    between the keel plane and the line from the charge to the target (docs/references.md)."""
     return sf * (1.0 + math.sin(attack_angle)) / 2.0
 
 

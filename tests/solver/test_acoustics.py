@@ -1,10 +1,10 @@
-"""Small-amplitude spherical acoustics in an axisymmetric run (method.md §3, §6).
+"""Small-amplitude spherical acoustics in an axisymmetric run (docs/method.md §3, §7).
 
 A Gaussian pressure pulse at rest, p'(R, 0) = A exp(-R^2/sigma^2), centred on the axis, radiates
 the linear spherical wave p'(R, t) = [(R - ct) p0(R - ct) + (R + ct) p0(R + ct)] / (2R): its peak
 falls exactly as 1/R and passes radius R at t = (R - sigma/sqrt 2)/c. A 2-D planar run without the
 hoop terms would decay like 1/sqrt(R) instead, so this test is the check of the axisymmetric
-terms (method.md §3).
+terms (docs/method.md §3).
 """
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The bubble stage (method.md §3, §7, §10; paper §3): initial state, bubble histories, and the
+"""The bubble stage (docs/method.md §3, §8, §11; paper §3): initial state, bubble histories, and the
 single-bubble cycle against Keller-Miksis.
 
 The fast tests check the built state and the history rows exactly (round-off). The cycle tests

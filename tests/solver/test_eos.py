@@ -1,4 +1,4 @@
-"""Equations of state (method.md §7): inverse round trips and the water shock Hugoniot."""
+"""Equations of state (docs/method.md §8): inverse round trips and the water shock Hugoniot."""
 
 import numpy as np
 import pytest
@@ -32,7 +32,7 @@ def test_inverse_round_trip(name):
 
 
 def rice_walsh(up):
-    """Rice & Walsh (1957) water Hugoniot, references.md: U_s = 1.483 + 25.306 log10(1 + u_p/5.19)
+    """Rice & Walsh (1957) water Hugoniot, docs/references.md: U_s = 1.483 + 25.306 log10(1 + u_p/5.19)
     km/s; returns (p, rho/rho0) for particle velocities u_p in km/s."""
     us = 1.483 + 25.306 * np.log10(1.0 + up / 5.19)
     return 1000.0 * us * up * 1.0e6, us / (us - up)
@@ -41,7 +41,7 @@ def rice_walsh(up):
 def test_mie_gruneisen_on_water_hugoniot():
     """On the Hugoniot the internal energy jump is e = (p + p0)(v0 - v)/2 (Rankine-Hugoniot);
     the Mie-Grueneisen pressure at (rho, e) of the Rice-Walsh Hugoniot must match its pressure
-    within the 15 % that references.md allows, from 0.1 to 15 GPa."""
+    within the 15 % that docs/references.md allows, from 0.1 to 15 GPa."""
     up = np.geomspace(0.05, 4.0, 60)
     p_h, ratio = rice_walsh(up)
     sel = (p_h >= 1.0e8) & (p_h <= 1.5e10)
@@ -56,7 +56,7 @@ def test_mie_gruneisen_on_water_hugoniot():
 
 
 def test_jwl_initial_state_and_sound_speed():
-    """TNT products at rho0 and e0: p = 8.4 GPa (method.md §7); water sound speed at rest = C."""
+    """TNT products at rho0 and e0: p = 8.4 GPa (docs/method.md §8); water sound speed at rest = C."""
     p = eos.pressure(eos.JWL, eos.TNT_JWL, 1630.0, eos.TNT_E0)
     assert abs(p - 8.38e9) < 0.02e9
     c = eos.sound_speed(eos.MIE_GRUNEISEN, eos.WATER_MG, 1000.0, 0.0)

@@ -1,4 +1,4 @@
-"""Kernel moments and the corrected operators (method.md §2, P-3), with the axis mirrors and the
+"""Kernel moments and the corrected operators (docs/method.md §2, P-3), with the axis mirrors and the
 wall particles of the solver in place."""
 
 import numpy as np

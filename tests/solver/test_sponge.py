@@ -1,4 +1,4 @@
-"""Sponge layers (method.md §6): the wave a sponge sends back is < 5 % of the incident one.
+"""Sponge layers (docs/method.md §7): the wave a sponge sends back is < 5 % of the incident one.
 
 The same spherical pulse runs twice on the same lattice: once in a box whose outer wall (with its
 default sponge of 10 dx) lies 0.3 m beyond the gauge, once in the auto domain, in which no

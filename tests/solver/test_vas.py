@@ -1,4 +1,4 @@
-"""Volume adaptive scheme (solver/vas.py, method.md §8, P-10): invariants of split and merge.
+"""Volume adaptive scheme (solver/vas.py, docs/method.md §9, P-10): invariants of split and merge.
 
 Each test builds a small bubble-stage model (a gas bubble in Tait water, a few hundred particles),
 changes the gas state so that particles cross the thresholds, and calls ``Stepper.adapt`` (vas.adapt

@@ -29,7 +29,7 @@ def turning_points(s, times=TIMES, rtol=bubble_ode.RTOL):
 
 def test_rayleigh_collapse_of_a_nearly_empty_bubble():
     """Start at rest at R_max with a gas pressure 1e-4 of the ambient: the first minimum comes
-    within 1 % of Rayleigh's t_c = 0.915 R_max sqrt(rho/dp) (references.md)."""
+    within 1 % of Rayleigh's t_c = 0.915 R_max sqrt(rho/dp) (docs/references.md)."""
     R_max = 0.015
     s = scene(radius=R_max, pressure=1e-4 * P_INF)
     _, extrema = bubble_ode.solve(s, np.linspace(0.0, 2e-3, 21))
@@ -41,11 +41,11 @@ def test_rayleigh_collapse_of_a_nearly_empty_bubble():
 
 def test_energy_balance_initial_state_reaches_its_r_max():
     """Rayleigh-Plesset conserves energy, so a bubble started by the energy balance of
-    references.md at x = R0/R_max = 0.2 reaches R_max (to the integrator's tolerance)."""
+    docs/references.md at x = R0/R_max = 0.2 reaches R_max (to the integrator's tolerance)."""
     x = 0.2
     s = scene(radius=x * 0.015, pressure=bubble_ode.energy_balance_pressure(x, GAMMA) * P_INF)
     assert turning_points(s)[0] == pytest.approx(0.015, rel=1e-6)
-    assert bubble_ode.energy_balance_pressure(0.1, 1.25) == pytest.approx(304, abs=0.5)  # references.md
+    assert bubble_ode.energy_balance_pressure(0.1, 1.25) == pytest.approx(304, abs=0.5)  # docs/references.md
 
 
 def test_rayleigh_plesset_conserves_energy():

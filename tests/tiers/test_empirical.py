@@ -14,7 +14,7 @@ from solver.tiers.shock_factor import keel_shock_factor, shock_factor
 RHO_C = 1000.0 * 1480.0
 
 # (W kg, R m) -> Zamyshlyaev-Yakovlev (Pm Pa, theta s, I Pa s, E J/m^2) and Cole (the same four),
-# computed by hand from the references.md formulas, to 6 significant figures; e.g. for 8.3 kg at
+# computed by hand from the docs/references.md formulas, to 6 significant figures; e.g. for 8.3 kg at
 # 1 m: W^(1/3) = 2.02469, R0 = (3 W/(4 pi 1630))^(1/3) = 0.10672 m, R/R0 = 9.3699 (near range),
 # Pm = 44.1 x 2.02469^1.5 = 127.05 MPa, theta = 0.084 x 2.02469^0.77 = 0.14460 ms,
 # I = Pm theta (1 - e^-1 + 0.368 ln 5) = 22.494 kPa s, E = Pm^2 theta (0.43233 + 0.10834)/(rho c).
@@ -40,7 +40,7 @@ def test_shock_fits_match_hand_values(W, R):
 
 
 def test_paper_case_values_quoted_in_references():
-    """references.md: 8.3 kg at 1.0 m, R/R0 about 9.4, ZY near range 127 MPa, Cole 116 MPa,
+    """docs/references.md: 8.3 kg at 1.0 m, R/R0 about 9.4, ZY near range 127 MPa, Cole 116 MPa,
     theta 0.13-0.16 ms (quoted to 3 figures)."""
     assert 1.0 / charge_radius(8.3) == pytest.approx(9.4, abs=0.05)
     zy = empirical.zamyshlyaev_yakovlev(8.3, 1.0, RHO_C)
@@ -55,7 +55,7 @@ def test_paper_case_values_quoted_in_references():
 @given(W=st.floats(0.1, 1000.0), ratio=st.floats(12.0, 240.0))
 def test_zy_history_integrals_agree_with_cole_fits(W, ratio):
     """Where both fits hold (12 <= R/R0 <= 240), the impulse and energy flux integrated from the
-    ZY history agree with Cole's independent fits within the ~10 % spread that references.md
+    ZY history agree with Cole's independent fits within the ~10 % spread that docs/references.md
     gives between the two, and the peaks within 1 % (52.4 vs 52.16 MPa with exponent 1.13)."""
     R = ratio * charge_radius(W)
     zy, cole = empirical.zamyshlyaev_yakovlev(W, R, RHO_C), empirical.cole(W, R)
@@ -76,7 +76,7 @@ def test_history_integrates_to_the_stated_impulse():
 
 
 def test_shock_arrival():
-    """Rice-Walsh (references.md): at the 127 MPa of 8.3 kg at 1 m, u_p = 77.2 m/s and
+    """Rice-Walsh (docs/references.md): at the 127 MPa of 8.3 kg at 1 m, u_p = 77.2 m/s and
     U_s = 1645 m/s (p = rho0 U_s u_p: 1000 x 1645.3 x 77.19 = 127.0 MPa); weak shocks run at
     1483 m/s. The arrival at 1 m, integrated independently (trapezoid on 2000 points, brentq
     for u_p): 0.46219 ms, earlier than the acoustic 0.6036 ms."""
