@@ -89,63 +89,20 @@ def build(case) -> Model:
     """Assemble the model of a validated case (see the module docstring)."""
     dx = spacing(case)
     h = case.resolution.h_factor * dx
-    env = case.environment
-    rho_w = case.water.rho0
-    gravity = env.g if env.gravity else 0.0
+    gravity = case.environment.g if case.environment.gravity else 0.0
     p_ref = float(ambient_pressure(case, 0.0))
     r_max, z_min, z_max, width, z_m, walls = extents(case, dx)
     kinds, pars, index = materials(case, p_ref)
-
-    r, z = lattice(dx, r_max, z_min, z_max)
-    sphere = None
-    if case.domain.shape == "sphere":
-        sphere = {"radius": case.domain.radius, "z_c": case.sphere_centre()}
-        inside = np.hypot(r, z - sphere["z_c"]) < r_max  # r_max: the layer's outer radius (extents)
-        r, z = r[inside], z[inside]
+    r, z, sphere = _fluid_lattice(case, dx, r_max, z_min, z_max)
+    mat, bubble = _bodies(case, r, z, index, dx)
+    rho, e = _initial_state(case, r, z, mat, bubble, dx, z_m, kinds, pars, index, p_ref, gravity)
     n = r.shape[0]
-    mat = np.full(n, index["water"], np.int64)
-    bubble = np.full(n, -1, np.int64)
-    for k, c in enumerate(case.charges):
-        inside = r**2 + (z - c.z) ** 2 < charge_radius(c.mass) ** 2
-        mat[inside] = index["jwl"]
-        bubble[inside] = k
-    for k, b in enumerate(case.bubbles):
-        inside = r**2 + (z - b.z) ** 2 < b.radius**2
-        mat[inside] = index["bubbles"][k]
-        bubble[inside] = k
-    water = mat == index["water"]
-    if not np.any(bubble >= 0):
-        raise ValueError(
-            f"resolution: dx = {dx:.4g} m puts no particle inside any charge or bubble; use a smaller dx"
-        )
-
-    p_water = p_ref - rho_w * gravity * z
-    rho = np.empty(n)
-    e = np.zeros(n)
-    rho[water] = _inverse(kinds[index["water"]], pars[index["water"]], p_water[water])
-    for k, c in enumerate(case.charges):
-        # The lattice cells whose centres lie inside the sphere cover a volume V_d that differs from
-        # the sphere's by a few per cent at ten particles per radius (by tens of per cent at three).
-        # The products get the density W / V_d so that the charge mass, and with e0 its energy,
-        # are exact; their pressure then differs from 8.4 GPa by the same few per cent.
-        body = bubble == k
-        v_d = float(np.sum(2.0 * np.pi * r[body] * dx * dx)) * (2.0 if not math.isnan(z_m) else 1.0)
-        rho[body] = c.mass / v_d
-        e[body] = eos.TNT_E0
-    for k, b in enumerate(case.bubbles):
-        rho[mat == index["bubbles"][k]] = b.density
-
     m = 2.0 * np.pi * rho * r * dx * dx
     y = np.ascontiguousarray(np.stack([r, z, np.zeros(n), np.zeros(n), rho, e]))
     parts = Particles(y=y, m=m, p=np.zeros(n), c=np.zeros(n), mat=mat, bubble=bubble)
 
     wr, wz = wall_lattice(dx, h, r_max, z_min, z_max, walls)
     pad = 2.0 * h + 4 * dx
-    names = bubble_names(case) + [f"charge{k}" for k in range(len(case.charges))]
-    gz = np.array([g.z if math.isnan(z_m) else z_m + abs(g.z - z_m) for g in case.gauges])
-    for g, zg in zip(case.gauges, gz):
-        if sphere is None and not (0.0 <= g.r <= r_max and z_min <= zg <= z_max):
-            raise ValueError(f"gauges: gauge '{g.name}' at ({g.r}, {g.z}) lies outside the domain")
     info = {
         "dx": dx,
         "h": h,
@@ -180,14 +137,77 @@ def build(case) -> Model:
                 "sigma_max": SPONGE_STRENGTH * c_water / width if width > 0 else 0.0},
         gravity=gravity,
         p_ref=p_ref,
-        gauges={"name": [g.name for g in case.gauges], "r": np.array([g.r for g in case.gauges], float), "z": gz.astype(float)},
-        bubble_names=names,
+        gauges=_gauges(case, z_m, sphere, r_max, z_min, z_max),
+        bubble_names=bubble_names(case) + [f"charge{k}" for k in range(len(case.charges))],
         info=info,
         sphere=sphere,
     )
     if case.initial.remap is not None:
         remap.apply(model)
     return model
+
+
+def _fluid_lattice(case, dx, r_max, z_min, z_max):
+    """(r, z, sphere) of the fluid particles: the lattice of the box, or of the far-field sphere
+    (its particles within the layer's outer radius r_max, ``extents``) with its radius and centre."""
+    r, z = lattice(dx, r_max, z_min, z_max)
+    if case.domain.shape != "sphere":
+        return r, z, None
+    sphere = {"radius": case.domain.radius, "z_c": case.sphere_centre()}
+    inside = np.hypot(r, z - sphere["z_c"]) < r_max
+    return r[inside], z[inside], sphere
+
+
+def _bodies(case, r, z, index, dx):
+    """(material, body) of each particle: the charges' products and the bubbles' gas where their
+    spheres hold the particle's centre, water elsewhere (body -1)."""
+    mat = np.full(r.shape[0], index["water"], np.int64)
+    bubble = np.full(r.shape[0], -1, np.int64)
+    for k, c in enumerate(case.charges):
+        inside = r**2 + (z - c.z) ** 2 < charge_radius(c.mass) ** 2
+        mat[inside] = index["jwl"]
+        bubble[inside] = k
+    for k, b in enumerate(case.bubbles):
+        inside = r**2 + (z - b.z) ** 2 < b.radius**2
+        mat[inside] = index["bubbles"][k]
+        bubble[inside] = k
+    if not np.any(bubble >= 0):
+        raise ValueError(
+            f"resolution: dx = {dx:.4g} m puts no particle inside any charge or bubble; use a smaller dx"
+        )
+    return mat, bubble
+
+
+def _initial_state(case, r, z, mat, bubble, dx, z_m, kinds, pars, index, p_ref, gravity):
+    """(rho, e) at rest: water at its hydrostatic pressure by the inverse EOS, the products at the
+    charge mass over the volume their particles cover, the gas at the bubbles' densities."""
+    water = mat == index["water"]
+    rho = np.empty(r.shape[0])
+    e = np.zeros(r.shape[0])
+    p_water = p_ref - case.water.rho0 * gravity * z
+    rho[water] = _inverse(kinds[index["water"]], pars[index["water"]], p_water[water])
+    for k, c in enumerate(case.charges):
+        # The lattice cells whose centres lie inside the sphere cover a volume V_d that differs from
+        # the sphere's by a few per cent at ten particles per radius (by tens of per cent at three).
+        # The products get the density W / V_d so that the charge mass, and with e0 its energy,
+        # are exact; their pressure then differs from 8.4 GPa by the same few per cent.
+        body = bubble == k
+        v_d = float(np.sum(2.0 * np.pi * r[body] * dx * dx)) * (2.0 if not math.isnan(z_m) else 1.0)
+        rho[body] = c.mass / v_d
+        e[body] = eos.TNT_E0
+    for k, b in enumerate(case.bubbles):
+        rho[mat == index["bubbles"][k]] = b.density
+    return rho, e
+
+
+def _gauges(case, z_m, sphere, r_max, z_min, z_max) -> dict:
+    """The gauges as the probes read them: names and positions, folded across the mirror plane."""
+    gz = np.array([g.z if math.isnan(z_m) else z_m + abs(g.z - z_m) for g in case.gauges])
+    for g, zg in zip(case.gauges, gz):
+        if sphere is None and not (0.0 <= g.r <= r_max and z_min <= zg <= z_max):
+            raise ValueError(f"gauges: gauge '{g.name}' at ({g.r}, {g.z}) lies outside the domain")
+    return {"name": [g.name for g in case.gauges], "r": np.array([g.r for g in case.gauges], float),
+            "z": gz.astype(float)}
 
 
 def _inverse(kind: int, par: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -106,8 +106,80 @@ def limited(a, b, limiter):
     return a * b * (a + b) / (a * a + b * b)
 
 
+@njit(cache=True, inline="always", fastmath=FAST)
+def _cross_state(i, j, ex, ez, rij, zi, zj, du, dw, vx, vy, pe, va, g, h, interface):
+    """(p_j, u_j - u_i) of a gas-water pair as i sees them: through the interface state of the
+    acoustic Riemann problem along e, continued through the interface point in a bubble scene
+    (``interface``) and reflected through the midpoint otherwise (module docstring)."""
+    ul = vx[i] * ex + vy[i] * ez
+    ur = vx[j] * ex + vy[j] * ez
+    if interface:
+        theta = 1.0 + g[DIST, j] / max(g[DIST, i], DIST_FLOOR * np.sqrt(va[i]), DIST_FLOOR_H * h)
+        a = rij / theta
+        b = rij - a
+        uix = vx[i] + a * (g[URR, i] * ex + g[URZ, i] * ez)
+        uiz = vy[i] + a * (g[UZR, i] * ex + g[UZZ, i] * ez)
+        ul = uix * ex + uiz * ez
+        ur -= b * (ex * (g[URR, j] * ex + g[URZ, j] * ez) + ez * (g[UZR, j] * ex + g[UZZ, j] * ez))
+        pl = pe[i] + a * (g[PGR, i] * ex + g[PGZ, i] * ez)
+        pr = pe[j] - b * (g[PGR, j] * ex + g[PGZ, j] * ez)
+        pstar = (zj * pl + zi * pr + zi * zj * (ul - ur)) / (zi + zj)
+        ustar = (zi * ul + zj * ur + pl - pr) / (zi + zj)
+        # U* = i's own velocity there with the normal part u* (the phases slip)
+        return (pe[i] + theta * (pstar - pe[i]), theta * (uix + (ustar - ul) * ex - vx[i]),
+                theta * (uiz + (ustar - ul) * ez - vy[i]))
+    pstar = (zj * pe[i] + zi * pe[j] + zi * zj * (ul - ur)) / (zi + zj)
+    ustar = (zi * ul + zj * ur + pe[i] - pe[j]) / (zi + zj)
+    # u_j -> 2 U* - u_i, U* = u* e + the mean tangential velocity
+    tgx = 0.5 * (du + 2.0 * vx[i]) - 0.5 * (ul + ur) * ex
+    tgz = 0.5 * (dw + 2.0 * vy[i]) - 0.5 * (ul + ur) * ez
+    return 2.0 * pstar - pe[i], 2.0 * (ustar * ex + tgx) - 2.0 * vx[i], 2.0 * (ustar * ez + tgz) - 2.0 * vy[i]
 
 
+@njit(cache=True, inline="always", fastmath=FAST)
+def _riemann(i, j, dx, dz, rij, ex, ez, vdot, cbar, zi, zj, fv, same, d, g, limiter, shock_mach):
+    """(visc, D term) of the Riemann dissipation of a pair: the dissipative pressure
+    Z_i Z_j/(Z_i + Z_j)(U_L - U_R) over rho_i, and for a same-phase pair its density term, from the
+    limited reconstructions of rho and u.e to the midpoint and the shock sensor (module docstring)."""
+    dun = -vdot / rij  # (u_j - u_i).e
+    jump_u = dun
+    rdiff = 0.0
+    if same:
+        ai = rij * (ex * (g[URR, i] * ex + g[URZ, i] * ez) + ez * (g[UZR, i] * ex + g[UZZ, i] * ez))
+        aj = rij * (ex * (g[URR, j] * ex + g[URZ, j] * ez) + ez * (g[UZR, j] * ex + g[UZZ, j] * ez))
+        jump_u = dun - 0.5 * (limited(ai, dun, limiter) + limited(aj, dun, limiter))
+        drho = d[j] - d[i]
+        ai = -(g[DRR, i] * dx + g[DRZ, i] * dz)
+        aj = -(g[DRR, j] * dx + g[DRZ, j] * dz)
+        jump_rho = drho - 0.5 * (limited(ai, drho, limiter) + limited(aj, drho, limiter))
+        # shock sensor: first order where the pair compresses faster than shock_mach c
+        w = min(max(-dun, 0.0) / (shock_mach * cbar), 1.0)
+        jump_rho += w * (drho - jump_rho)
+        rdiff = 2.0 * d[i] * cbar * cbar * jump_rho / (zi + zj) * fv * rij
+    # U_L - U_R = -jump_u; dissipative pressure Z_i Z_j / (Z_i + Z_j) (U_L - U_R)
+    return 2.0 * zi * zj / (zi + zj) * jump_u / d[i], rdiff
+
+
+@njit(cache=True, inline="always", fastmath=FAST)
+def _artificial(i, j, dx, dz, r2, wx, wz, vdot, cbar, same, wall, d, g, h, prm):
+    """(visc, D term) of the delta-SPH or Monaghan viscosity of a pair, alpha switched by
+    ``prm.switch``, and for a same-phase pair the delta+ density diffusion term (module docstring)."""
+    diff = 0.0
+    if same:
+        inv_r2 = 1.0 / r2
+        psix = -2.0 * (d[j] - d[i]) * dx * inv_r2 - (g[DRR, i] + g[DRR, j])
+        psiz = -2.0 * (d[j] - d[i]) * dz * inv_r2 - (g[DRZ, i] + g[DRZ, j])
+        diff = cbar * (psix * wx + psiz * wz)
+    alpha = prm.alpha
+    if prm.switch:
+        xi = 0.5 * (g[XI, i] + (g[XI, i] if wall else g[XI, j]))
+        alpha = prm.alpha_min + (prm.alpha - prm.alpha_min) * xi
+    if prm.scheme == MONAGHAN:
+        mu = -h * vdot / (r2 + 0.01 * h * h)  # h (u_i - u_j).(x_i - x_j)/(r^2 + 0.01 h^2)
+        visc = (alpha * cbar * mu - prm.beta * mu * mu) if mu < 0.0 else 0.0
+    else:
+        visc = -alpha * h * cbar * vdot / r2
+    return visc * (2.0 * d[j] / (d[i] + d[j])), diff
 
 
 @njit(cache=True, parallel=True, fastmath=FAST)
@@ -116,9 +188,8 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
     particles (P-2), as one (6, n) array; G from pass 1, ``prm`` a Params bundle (module
     docstring for every term); zero where ``skip`` (the quiet particles, solver/quiet.py)."""
     x, y, vx, vy, d, pe, ce, va = ext[X], ext[Z], ext[VX], ext[VZ], ext[RHO], ext[P], ext[C], ext[V]
-    l00, l01, l10, l11, gx, gz = g[L00], g[L01], g[L10], g[L11], g[DRR], g[DRZ]
-    urr, urz, uzr, uzz = g[URR], g[URZ], g[UZR], g[UZZ]
-    scheme, limiter, p_b = prm.scheme, prm.limiter, prm.p_b
+    l00, l01, l10, l11 = g[L00], g[L01], g[L10], g[L11]
+    p_b = prm.p_b
     out = np.empty((6, n))
     r2max = 4.0 * h * h
     for i in prange(n):
@@ -148,42 +219,13 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
             pj = pe[j]
             du = vx[j] - vx[i]
             dw = vy[j] - vy[i]
-            cross = ph[j] != ph[i] and kind[j] != WALL
+            wall = kind[j] == WALL
+            cross = ph[j] != ph[i] and not wall
             zj = d[j] * ce[j]
             ex, ez = -dx / rij, -dz / rij  # e = (x_j - x_i) / |x_ij|
             if cross:
-                # gas-water pair: the neighbour's pressure and velocity through the interface state
-                # of the acoustic Riemann problem along e (module docstring)
-                ul = vx[i] * ex + vy[i] * ez
-                ur = vx[j] * ex + vy[j] * ez
-                if prm.interface:
-                    # bubble interface: both states reconstructed to the interface point with
-                    # their one-sided gradients, the continuation through it (module docstring)
-                    band = True
-                    theta = 1.0 + g[DIST, j] / max(g[DIST, i], DIST_FLOOR * np.sqrt(va[i]), DIST_FLOOR_H * h)
-                    a = rij / theta
-                    b = rij - a
-                    uix = vx[i] + a * (urr[i] * ex + urz[i] * ez)
-                    uiz = vy[i] + a * (uzr[i] * ex + uzz[i] * ez)
-                    ul = uix * ex + uiz * ez
-                    ur -= b * (ex * (urr[j] * ex + urz[j] * ez) + ez * (uzr[j] * ex + uzz[j] * ez))
-                    pl = pe[i] + a * (g[PGR, i] * ex + g[PGZ, i] * ez)
-                    pr = pj - b * (g[PGR, j] * ex + g[PGZ, j] * ez)
-                    pstar = (zj * pl + zi * pr + zi * zj * (ul - ur)) / (zi + zj)
-                    ustar = (zi * ul + zj * ur + pl - pr) / (zi + zj)
-                    pj = pe[i] + theta * (pstar - pe[i])
-                    # U* = i's own velocity there with the normal part u* (the phases slip)
-                    du = theta * (uix + (ustar - ul) * ex - vx[i])
-                    dw = theta * (uiz + (ustar - ul) * ez - vy[i])
-                else:
-                    pstar = (zj * pe[i] + zi * pj + zi * zj * (ul - ur)) / (zi + zj)
-                    ustar = (zi * ul + zj * ur + pe[i] - pj) / (zi + zj)
-                    pj = 2.0 * pstar - pe[i]
-                    # u_j -> 2 U* - u_i, U* = u* e + the mean tangential velocity
-                    tgx = 0.5 * (du + 2.0 * vx[i]) - 0.5 * (ul + ur) * ex
-                    tgz = 0.5 * (dw + 2.0 * vy[i]) - 0.5 * (ul + ur) * ez
-                    du = 2.0 * (ustar * ex + tgx) - 2.0 * vx[i]
-                    dw = 2.0 * (ustar * ez + tgz) - 2.0 * vy[i]
+                band = band or prm.interface
+                pj, du, dw = _cross_state(i, j, ex, ez, rij, zi, zj, du, dw, vx, vy, pe, va, g, h, prm.interface)
             g00 += du * wx
             g01 += du * wz
             g10 += dw * wx
@@ -195,45 +237,17 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
             tx += (pj - pe[i]) * wx
             tz += (pj - pe[i]) * wz
             cbar = 0.5 * (ce[i] + ce[j])
-            same = kind[j] != WALL and ph[j] == ph[i]
+            same = not wall and ph[j] == ph[i]
             vdot = du * dx + dw * dz  # (u_j - u_i).(x_i - x_j) = -(u_j - u_i).(x_j - x_i)
             if cross:
                 visc = 0.0  # the Riemann state carries the interface dissipation
-            elif scheme == RIEMANN:
-                # dissipative part of the pair's linearised Riemann state from limited
-                # reconstructions of rho and u.e to the pair's midpoint (module docstring)
-                dun = -vdot / rij  # (u_j - u_i).e
-                jump_u = dun
-                if same:
-                    ai = rij * (ex * (urr[i] * ex + urz[i] * ez) + ez * (uzr[i] * ex + uzz[i] * ez))
-                    aj = rij * (ex * (urr[j] * ex + urz[j] * ez) + ez * (uzr[j] * ex + uzz[j] * ez))
-                    jump_u = dun - 0.5 * (limited(ai, dun, limiter) + limited(aj, dun, limiter))
-                    drho = d[j] - d[i]
-                    ai = -(gx[i] * dx + gz[i] * dz)
-                    aj = -(gx[j] * dx + gz[j] * dz)
-                    jump_rho = drho - 0.5 * (limited(ai, drho, limiter) + limited(aj, drho, limiter))
-                    # shock sensor: first order where the pair compresses faster than shock_mach c
-                    w = min(max(-dun, 0.0) / (prm.shock_mach * cbar), 1.0)
-                    jump_rho += w * (drho - jump_rho)
-                    rdiff -= 2.0 * d[i] * cbar * cbar * jump_rho / (zi + zj) * fv * rij
-                # U_L - U_R = -jump_u; dissipative pressure Z_i Z_j / (Z_i + Z_j) (U_L - U_R)
-                visc = 2.0 * zi * zj / (zi + zj) * jump_u / d[i]
+            elif prm.scheme == RIEMANN:
+                visc, dr = _riemann(i, j, dx, dz, rij, ex, ez, vdot, cbar, zi, zj, fv, same, d, g, prm.limiter,
+                                    prm.shock_mach)
+                rdiff -= dr
             else:
-                if same:
-                    inv_r2 = 1.0 / r2
-                    psix = -2.0 * (d[j] - d[i]) * dx * inv_r2 - (gx[i] + gx[j])
-                    psiz = -2.0 * (d[j] - d[i]) * dz * inv_r2 - (gz[i] + gz[j])
-                    diff += cbar * (psix * wx + psiz * wz)
-                alpha = prm.alpha
-                if prm.switch:
-                    xi = 0.5 * (g[XI, i] + (g[XI, j] if kind[j] != WALL else g[XI, i]))
-                    alpha = prm.alpha_min + (prm.alpha - prm.alpha_min) * xi
-                if scheme == MONAGHAN:
-                    mu = -h * vdot / (r2 + 0.01 * h * h)  # h (u_i - u_j).(x_i - x_j)/(r^2 + 0.01 h^2)
-                    visc = (alpha * cbar * mu - prm.beta * mu * mu) if mu < 0.0 else 0.0
-                else:
-                    visc = -alpha * h * cbar * vdot / r2
-                visc *= 2.0 * d[j] / (d[i] + d[j])
+                visc, dd = _artificial(i, j, dx, dz, r2, wx, wz, vdot, cbar, same, wall, d, g, h, prm)
+                diff += dd
             ax += visc * wx
             az += visc * wz
             heat += 0.5 * visc * (du * wx + dw * wz)
@@ -244,11 +258,10 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
         else:
             gpx = (pe[i] - p_b) * (l00[i] * sx + l01[i] * sz) + px
             gpz = (pe[i] - p_b) * (l10[i] * sx + l11[i] * sz) + pz
-        r_axis = prm.r_axis
-        if x[i] >= r_axis:
+        if x[i] >= prm.r_axis:
             hoop = vx[i] / x[i]
         else:  # near the axis: blend towards the limit u_r/r -> du_r/dr (module docstring)
-            hoop = vx[i] / r_axis + (1.0 - x[i] / r_axis) * (l00[i] * g00 + l01[i] * g01)
+            hoop = vx[i] / prm.r_axis + (1.0 - x[i] / prm.r_axis) * (l00[i] * g00 + l01[i] * g01)
         out[0, i] = vx[i]
         out[1, i] = vy[i]
         out[2, i] = -gpx / d[i] + ax
