@@ -35,7 +35,7 @@ Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--
 and .venv/bin/python benchmarks/bubble_single.py report. ``run`` runs the labels of ``runs()``
 (all, or those of --only) and keeps each in benchmarks/data/bubble_single/LABEL.{npz,json}
 (series, measures); with --set (extra case overrides for every run, for probes)
-the blocks are printed only. ``report`` writes benchmarks/bubble_single.txt (the table over the
+the blocks are printed only, unless --out names a folder to keep them in. ``report`` writes benchmarks/bubble_single.txt (the table over the
 saved runs, then their blocks) and bubble_single.png (R(t) by far-field treatment, by water and by
 resolution, and the gauge pressure) from what is saved, so runs can be made as separate processes.
 The wall times were measured on the project's 2-core machine with other jobs running (one thread
@@ -218,13 +218,13 @@ def block(res: dict) -> list[str]:
     return L
 
 
-def save(res: dict) -> None:
-    OUT.mkdir(parents=True, exist_ok=True)
-    np.savez(OUT / f"{res['label']}.npz", **res["series"],
+def save(res: dict, out: Path = OUT) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez(out / f"{res['label']}.npz", **res["series"],
              **{f"km_{k}_{q}": res["refs"][k][q] for k in res["refs"] for q in ("t", "R", "gauge")})
     meta = {k: v for k, v in res.items() if k not in ("series", "refs")}
     meta["refs"] = {k: {q: v for q, v in r.items() if q not in ("t", "R", "gauge")} for k, r in res["refs"].items()}
-    (OUT / f"{res['label']}.json").write_text(json.dumps(meta, indent=1, default=float))
+    (out / f"{res['label']}.json").write_text(json.dumps(meta, indent=1, default=float))
 
 
 def report() -> None:
@@ -295,6 +295,7 @@ def main():
     ap.add_argument("what", nargs="?", default="run", choices=("run", "report"))
     ap.add_argument("--only", default=None, help="comma-separated labels of RUNS")
     ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="case override for every run")
+    ap.add_argument("--out", type=Path, default=None, help="keep the runs here instead (with or without --set)")
     args = ap.parse_args()
     if args.what == "report":
         report()
@@ -304,8 +305,8 @@ def main():
     for label in (args.only.split(",") if args.only else table):
         res = run(label, table[label], extra)
         print("\n".join(block(res)), flush=True)
-        if not extra:
-            save(res)
+        if args.out or not extra:
+            save(res, args.out or OUT)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,9 @@ def first(extrema, kind):
 
 
 def main():
+    import provenance  # benchmarks/ is the script's folder, on the path
+
+    print(provenance.line())
     case = cases.load("bubble-single")
     p_inf = float(ambient_pressure(case, 0.0))
     ratio = bubble_ode.energy_balance_pressure(X, GAMMA)

@@ -118,10 +118,15 @@ def table(name: str, sph: list) -> None:
 
 
 def main(argv: list[str]) -> None:
+    import provenance  # benchmarks/ is the script's folder, on the path
+
+    print(provenance.line())
     roots = [Path(a) for a in argv] or [DEFAULT_RESULTS]
     sph = sph_runs([r for r in roots if r.is_dir()])
     print("Speed against accuracy per tier; 'vs SPH' is the difference from the finest SPH run.")
-    print(f"SPH runs searched below: {', '.join(str(r) for r in roots)}")
+    repo = Path(__file__).resolve().parent.parent
+    shown = [r.resolve().relative_to(repo) if r.resolve().is_relative_to(repo) else r for r in roots]
+    print(f"SPH runs searched below: {', '.join(str(r) for r in shown)}")
     for name in SHOCK_CASES + BUBBLE_CASES:
         table(name, sph.get(name, []))
     print("\n[1] Cole's own impulse fit (integrated by Cole to about 5 theta), not cut at t_end; the "

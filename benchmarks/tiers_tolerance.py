@@ -30,6 +30,9 @@ def measure(scene, times, rtol, method):
 
 
 def main():
+    import provenance  # benchmarks/ is the script's folder, on the path
+
+    print(provenance.line())
     case = cases.load("bubble-single")
     times = sample_times(case)
     print(f"bubble-single, {times.size} samples to t_end = {case.time.t_end} s")
