@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import cases
 
-# Wall seconds per output row of the fast tiers (benchmarks/tiers_table.txt: the ODE tier
-# writes 3400 rows in 0.12 s, 35 us a row; the empirical tier is 100 times faster).
+# Wall seconds per output row of the fast tiers, an upper bound: benchmarks/tiers_table.txt has
+# the ODE tier write bubble-single's 4001 rows (benchmarks/tiers_tolerance.txt) in 0.04-0.06 s,
+# ~12 us a row; the empirical tier, a closed form, is cheaper (0.003 s for its case).
 TIER_ROW_S = 1.0e-4
 BYTES_PER_VALUE = 8 * 4  # float64, held about four times over (buffers, blocks, the zarr write)
 VARIABLES = {"gauges": 1, "bubbles": 5, "diagnostics": 9}  # solver/sink.py: variables per column
