@@ -47,9 +47,9 @@ L1_LEAD = 0.05e-3  # the L1 window starts this long before the reference arrival
 # every config names all the numerics it depends on, so that it stays itself when the library
 # case's defaults change
 RIEMANN = {"numerics.viscosity": "riemann", "numerics.limiter": "van-albada", "numerics.shock_mach": 1.0e-3,
-           "numerics.viscous_heating": True, "numerics.shifting": False}
+           "numerics.viscous_heating": True, "numerics.shifting": False, "time.integrator": "rk4"}
 CONFIGS = {
-    "riemann": RIEMANN,  # the library case's numerics
+    "riemann": RIEMANN,  # the library case's numerics, with RK4 (its rows ran with it; "auto" now takes pc)
     "riemann-shift": {**RIEMANN, "numerics.shifting": True},
     # the sensor off (a water shock compresses a pair at ~1e-2 c): van Albada on density and velocity
     "riemann-no-sensor": {**RIEMANN, "numerics.shock_mach": 1.0},
@@ -60,7 +60,7 @@ CONFIGS = {
     # the two-evaluation predictor-corrector (explicit midpoint) in place of RK4, same CFL (issue 17)
     "riemann-pc": {**RIEMANN, "time.integrator": "pc", "time.cfl": 0.25},
     "delta": {"numerics.viscosity": "delta", "numerics.delta": 0.1, "numerics.alpha": 0.1,
-              "numerics.viscous_heating": False, "numerics.shifting": True},  # the default before issue 11
+              "numerics.viscous_heating": False, "numerics.shifting": True, "time.integrator": "rk4"},  # the default before issue 11
 }
 
 
