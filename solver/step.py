@@ -25,6 +25,10 @@ from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, docs/method.md §5)
 DT_COLLAPSE = 1.0e-4  # a step below this fraction of the first step counts as a blow-up
+# the likely cause of a gas particle's blow-up without VAS (benchmarks/bubble_vas_shock.txt): it
+# expanded without splitting until its kernel sum held a few neighbours
+STARVED = ("; numerics.vas.enabled is false, and gas particles that expand without splitting lose their "
+           "neighbours (enable it, or set numerics.shifting = true)")
 # Neighbour lists and mirror sets are built once per step with radius 2h + SKIN h and reused by
 # every stage while no particle has moved more than SKIN h / 2 since (checked, else rebuilt).
 SKIN = 0.25
@@ -277,6 +281,7 @@ class Stepper:
                 f"blow-up at t = {m.t:.6e} s, step {m.step}: particle {bad} (material {P.mat[bad]}, "
                 f"bubble {P.bubble[bad]}) at (r, z) = ({P.r[bad]:.4g}, {P.z[bad]:.4g}) m has "
                 f"rho = {P.rho[bad]:.4g} kg/m^3, e = {P.e[bad]:.4g} J/kg, u = ({P.ur[bad]:.4g}, {P.uz[bad]:.4g}) m/s"
+                + (STARVED if self.vas is None and P.bubble[bad] >= 0 else "")
             )
 
 
