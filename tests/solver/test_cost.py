@@ -89,7 +89,11 @@ def test_a_band_says_how_the_case_differs_from_the_measured_scene():
     assert any("gauge 'R1m'" in n for n in near["notes"])
     other = accuracy.band(_shock(**{"numerics.viscosity": "delta"}))
     assert other["quantities"] == {} and "numerics.viscosity" in other["notes"][0]
-    assert accuracy.band(cases.load("bubble-single", {"model": "ode"}))["quantities"] == {}
+    # the ODE's band is computed on the scene (tests/service/test_select.py); its notes say what
+    # the tier leaves out of this case: the domain, and under gravity the collapse's R_min
+    ode = accuracy.band(cases.load("bubble-single", {"model": "ode"}))
+    assert ode["quantities"]["min_radius"]["low"] is None and ode["quantities"]["collapse_time"]["how"] == "computed"
+    assert any("free water" in n for n in ode["notes"]) and any("gravity" in n for n in ode["notes"])
 
 
 def test_one_d_wall_time_follows_the_committed_ladder():
