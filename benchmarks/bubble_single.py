@@ -58,7 +58,7 @@ import provenance
 import solver
 from solver import farfield, probes
 from solver.sink import MemorySink
-from solver.tiers import scene_of_model
+from solver.tiers import ode, scene_of_model
 from solver.tiers.bubble_ode import solve
 
 HERE = Path(__file__).parent
@@ -129,11 +129,12 @@ def km_gauge(t: np.ndarray, R: np.ndarray, c: float, rho: float, p_inf: float) -
                                     KM_WINDOW, c, rho, p_inf, 0.0)[0][0] for tk, Rk in zip(t, R)])
 
 
-def keller_miksis(model, c: float, times: np.ndarray) -> dict:
-    """Keller-Miksis of the built model's initial state at sound speed c: R(t), the first cycle
-    (probes.first_cycle, as for the SPH), the gas pressure at the minimum and the gauge pressure
-    history (module docstring)."""
-    scene = dataclasses.replace(scene_of_model(model), c=c)
+def keller_miksis(scene, c: float, times: np.ndarray) -> dict:
+    """Keller-Miksis of an ODE scene (the built model's initial state, scene_of_model, or the
+    case's bubble as given, scene_of) at sound speed c: R(t), the first cycle (probes.first_cycle,
+    as for the SPH), the gas pressure at the minimum and the gauge pressure history (module
+    docstring)."""
+    scene = dataclasses.replace(scene, c=c)
     block, _ = solve(scene, times)
     R = block.R[:, 0]
     p_inf = float(scene.p_inf[0])
@@ -176,7 +177,8 @@ def run(label: str, spec: dict, extra: dict) -> dict:
     model = solver.build(case)
     times = np.arange(0.0, T_END + 0.5e-6, 1.0e-6)
     c_model = model.sponge["c"]
-    refs = {"physical": keller_miksis(model, C_PHYSICAL, times), "model": keller_miksis(model, c_model, times)}
+    refs = {"physical": keller_miksis(scene_of_model(model), C_PHYSICAL, times),
+            "model": keller_miksis(scene_of_model(model), c_model, times)}
     sink = MemorySink()
     t0 = time.perf_counter()
     status = "successful"
@@ -227,6 +229,28 @@ def save(res: dict, out: Path = OUT) -> None:
     (out / f"{res['label']}.json").write_text(json.dumps(meta, indent=1, default=float))
 
 
+def as_given(metas: dict, order: list) -> list[str]:
+    """The table against Keller-Miksis of the case's bubble as given (R0, p_g0 and the gas
+    density of the case, not the lattice's initial volume) in physical water: the error a user
+    who asked for that bubble gets, with the lattice's initial volume in it (its equivalent
+    radius offset, from each run's own reference R(0))."""
+    times = np.arange(0.0, T_END + 0.5e-6, 1.0e-6)
+    case = cases.load("bubble-single", overrides(runs()["sphere-4-tait"]))
+    given = keller_miksis(ode.scene_of(case, "keller-miksis"), C_PHYSICAL, times)
+    r0 = case.bubbles[0].radius
+    keys = [q for q in QUANTITIES if q[0] != "p_gas"]
+    L = [f"Errors against Keller-Miksis of the bubble as the case gives it (R0 = {r0 * 1e3:.2f} mm: R_max "
+         f"{given['R_max'] * 1e3:.2f} mm, t(R_max) {given['t_max'] * 1e3:.3f} ms, collapse {given['t_min'] * 1e3:.3f} ms, "
+         f"R_min {given['R_min'] * 1e3:.2f} mm) at c = 1480 m/s; 'R(0)': the equivalent radius of the lattice cells the "
+         "gas starts in, against R0 (solver.build's bubble_volume_ratio): it is in every error of this table",
+         f"{'run':>27} {'R(0)':>6} | " + " | ".join(f"{name:>15}" for _, name, _, _ in keys)]
+    for k in order:
+        m, d = metas[k], np.load(OUT / f"{k}.npz")
+        cells = [f"{100 * (m['sph'][key] / given[key] - 1):+15.1f}" for key, *_ in keys]
+        L.append(f"{k:>27} {100 * (d['km_physical_R'][0] / r0 - 1):+6.1f} | " + " | ".join(cells))
+    return L
+
+
 def report() -> None:
     """The summary table (errors against Keller-Miksis at c = 1480 m/s and, in brackets, at the
     run's own c) over every saved run, then each run's block; and the figure."""
@@ -256,7 +280,7 @@ def report() -> None:
             s = m["sph"][key]
             cells.append(f"{100 * (s / m['refs']['physical'][key] - 1):+6.1f} ({100 * (s / m['refs']['model'][key] - 1):+6.1f})")
         L.append(f"{k:>27} {m['n0']:>6} {m['wall']:>7.0f} | " + " | ".join(f"{c:>16}" for c in cells))
-    L.append("")
+    L += [""] + as_given(metas, order) + [""]
     for k in order:
         L += block(metas[k])
     (HERE / "bubble_single.txt").write_text("\n".join(L) + "\n" + "\n" + __doc__)
@@ -265,7 +289,8 @@ def report() -> None:
               "water and viscosity (sphere 4 R_max, dx 1 mm)": [
                   k for k in order if k.startswith(("sphere-4-mg", "sphere-4-tait-a", "sphere-4-tait-sw"))
                   and not k.endswith("mm")],
-              "resolution (sphere 4 R_max, Tait water)": ["sphere-4-tait"] + [k for k in order if k.endswith("mm")]}
+              "resolution (sphere 4 R_max; the dotted line is the last row's physical reference)": [
+                  "sphere-4-tait"] + [k for k in order if k.endswith("mm")]}
     for ax, (title, labels) in zip(axes.flat, panels.items()):
         for k in (k for k in labels if k in metas):
             d = np.load(OUT / f"{k}.npz")
@@ -276,13 +301,14 @@ def report() -> None:
         ax.set(title=title, xlabel="t (ms)", ylabel="equivalent radius (mm)")
         ax.legend(fontsize=7)
     ax = axes[1, 1]
-    for k in (k for k in ("sphere-4-tait", "sphere-4-tait-0.8mm", "sphere-4-tait-sw0.005-0.8mm", "sphere-4-mg",
-                          "sphere-4-mg-sw0.005") if k in metas):
+    for k in (k for k in ("sphere-4-tait-sw0.005-0.8mm", "sphere-4-mg-sw0.005", "sphere-8-mg-sw0.005",
+                          "sphere-4-mg-sw0.005-0.8mm", "sphere-4-mg-sw0.005-0.6mm") if k in metas):
         d = np.load(OUT / f"{k}.npz")
         line, = ax.plot(d["tg"] * 1e3, d["pg"] / 1e6, lw=1.0, label=k)
         ax.plot(d["km_model_t"] * 1e3, metas[k]["refs"]["model"]["gauge"] / 1e6, "--", lw=0.7, color=line.get_color())
     ax.plot([], [], "k--", lw=0.7, label="Keller-Miksis far field at the run's c")
-    ax.set(title="pressure 2 R_max from the centre, on the plane", xlabel="t (ms)", ylabel="p (MPa)")
+    ax.set(title="collapse pulse 2 R_max from the centre, on the plane", xlabel="t (ms)", ylabel="p (MPa)",
+           xlim=(2.7, 3.4))
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(HERE / "bubble_single.png", dpi=110)

@@ -4,7 +4,7 @@ results will have to warn about.
 ``assess(case_json, max_particles)`` runs where the solver may be imported (the API's helper
 process, ``service.app.Estimator``): it dry-builds the case (``solver.build``, as a worker
 would) and estimates its size. ``refusals(estimate, limits)`` (no solver needed) turns the size
-into the reasons a server refuses it. ``gauge_warnings(model)`` is shared with the run itself,
+into the reasons a server refuses it. ``model_warnings(model)`` is shared with the run itself,
 which writes the same warnings into its results.
 
 The estimate of an SPH case is its built particle count, its time steps and its wall time on
@@ -113,10 +113,28 @@ def scene_errors(case) -> list[tuple[str, str]]:
     return errors
 
 
-def gauge_warnings(model) -> list[str]:
-    """Gauges of a built SPH model in a sponge layer, where the waves are damped on purpose and
-    the recorded pressure is not the free field's (none for the fast tiers, which have no
-    domain)."""
+# |R_eq / R - 1| above which a bubble's lattice volume is worth a warning: R_max scales with the
+# initial radius and the period with R_max (Rayleigh), so this is about the error it adds to both.
+BUBBLE_RADIUS_WARN = 0.01
+
+
+def model_warnings(model) -> list[str]:
+    """What a built SPH model's results should carry as warnings (none for the fast tiers):
+    gauges in a sponge layer, where the waves are damped on purpose and the recorded pressure is
+    not the free field's; bubbles whose lattice cells hold a volume whose equivalent radius is
+    more than BUBBLE_RADIUS_WARN off the case's (solver.build, info["bubble_volume_ratio"])."""
+    info = getattr(model, "info", {})
+    out = []
+    for k, ratio in enumerate(info.get("bubble_volume_ratio", [])):
+        dr = ratio ** (1.0 / 3.0) - 1.0
+        if abs(dr) > BUBBLE_RADIUS_WARN:
+            out.append(f"bubbles.{k}: the lattice at dx = {model.dx:.4g} m puts {ratio:.3f} x its volume into its "
+                       f"particles (equivalent radius {100 * dr:+.1f} %), so the run is of that bubble: R_max and the "
+                       f"period move by about as much; a dx that fits the radius better removes it")
+    return out + _gauge_warnings(model)
+
+
+def _gauge_warnings(model) -> list[str]:
     info = getattr(model, "info", {}).get("domain")
     if info is None or not info["sponge"]:
         return []
@@ -175,7 +193,7 @@ def assess(case_json: dict, max_particles: int) -> dict:
                 errors += exc.errors
             else:
                 build_s = time.perf_counter() - start
-                warnings += gauge_warnings(model)
+                warnings += model_warnings(model)
                 steps = cost.steps(model)
                 if math.isfinite(steps):
                     estimate["n_particles"] = model.parts.n

@@ -93,7 +93,7 @@ def build(case, state: dict | None = None):
 
 class ResultsWriter(store.RunWriter):
     """The run's ``store.RunWriter``, with the warnings that the built model gives about its
-    gauges (``service.checks.gauge_warnings``) added to the results' ``warnings`` at start, the
+    gauges and bubbles (``service.checks.model_warnings``) added to the results' ``warnings`` at start, the
     record of an accuracy target's pick as their ``selection`` (``service.select``), and a run
     stopped by ``CancelRequested`` (which the solver records as failed) recorded as dismissed."""
 
@@ -130,7 +130,7 @@ def execute(
     pick, or ``selection`` for a case already picked so, goes into the results' attributes."""
     import solver
 
-    from service.checks import gauge_warnings
+    from service.checks import model_warnings
     from service.select import resolve
 
     phase = phase or (lambda text: None)
@@ -143,7 +143,7 @@ def execute(
         case, selection = resolve(case)
     model = build(case, state)
     phase(None)
-    writer = ResultsWriter(run_dir, gauge_warnings(model), cancelled, selection)
+    writer = ResultsWriter(run_dir, model_warnings(model), cancelled, selection)
     with compile_phases(phase):
         return solver.run(model, writer, progress=progress, should_stop=should_stop)
 

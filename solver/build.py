@@ -112,6 +112,7 @@ def build(case) -> Model:
         "n_fluid": int(n),
         "n_wall": int(wr.shape[0]),
         "charge_density": [float(rho[bubble == k][0]) for k in range(len(case.charges))],
+        "bubble_volume_ratio": _bubble_volume_ratios(case, r, mat, index, dx, z_m),
         "symmetry_factor": 1.0 if math.isnan(z_m) else 2.0,
         "water_eos": "tait" if kinds[index["water"]] == eos.TAIT else "mie-gruneisen",
         "integrator": case.integrator(),
@@ -176,6 +177,16 @@ def _bodies(case, r, z, index, dx):
             f"resolution: dx = {dx:.4g} m puts no particle inside any charge or bubble; use a smaller dx"
         )
     return mat, bubble
+
+
+def _bubble_volume_ratios(case, r, mat, index, dx, z_m) -> list[float]:
+    """V_d / (4/3 pi R^3) per bubble: the volume sum(2 pi r dx^2) of the lattice cells whose
+    centres lie inside it (both halves with a symmetry plane) over its sphere's. The gas takes the
+    case's density and pressure in V_d, so the run is of a bubble of equivalent radius
+    R (V_d / V)^(1/3) (service.checks.model_warnings says so)."""
+    sym = 1.0 if math.isnan(z_m) else 2.0
+    return [float(np.sum(2.0 * np.pi * r[mat == index["bubbles"][k]] * dx * dx)) * sym / (4.0 / 3.0 * np.pi * b.radius**3)
+            for k, b in enumerate(case.bubbles)]
 
 
 def _initial_state(case, r, z, mat, bubble, dx, z_m, kinds, pars, index, p_ref, gravity):

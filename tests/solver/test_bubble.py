@@ -173,3 +173,21 @@ def test_pair_runs_through_contact_and_the_first_collapse():
     assert out["status"] == "successful" and np.all(np.isfinite(vol)), out
     assert abs(model.parts.m.sum() / mass0 - 1.0) < 1e-12
     assert np.isfinite(cyc["t_min"]) and cyc["t_min"] < t[-1], cyc
+
+
+def test_a_bubble_the_lattice_misses_is_warned():
+    """The gas takes the case's density and pressure in the lattice cells inside the bubble, whose
+    volume is the sphere's only as dx -> 0: at the library's R0 = 3.06 mm it is 1.15 x at dx =
+    1 mm and 0.97 x at 0.6 mm. The built model's ratio is the recorded initial volume (the bubble
+    rows, sum m/rho over both halves) over 4/3 pi R0^3, and a run whose equivalent radius is
+    more than service.checks.BUBBLE_RADIUS_WARN off is warned (R_max and the period scale with it)."""
+    from service.checks import BUBBLE_RADIUS_WARN, model_warnings
+
+    for dx in (1.0e-3, 6.0e-4):
+        model = build(cases.load("bubble-single", {"resolution.dx": dx}))
+        rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
+        ratio = rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
+        assert math.isclose(model.info["bubble_volume_ratio"][0], ratio, rel_tol=1e-9)
+        warned = any(w.startswith("bubbles.0: the lattice") for w in model_warnings(model))
+        assert warned == (abs(ratio ** (1 / 3) - 1) > BUBBLE_RADIUS_WARN), (dx, ratio)
+    assert warned is False and ratio < 1.0  # 0.6 mm: within 1 %
