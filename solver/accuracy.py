@@ -19,7 +19,8 @@ reference over reference). A band is the range over the measured gauges at that 
   at its artificial sound speed, the library's compression-switched viscosity) against
   Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
-  first collapse time, R_min.
+  first collapse time, R_min; carried to the bubble as the case gives it with the case's own
+  lattice volume of the bubble (``_with_lattice``).
 
 * Bubble ODE tier: computed on the case's own scene, not measured (``_ode``): Keller-Miksis
   against Gilmore, the spread of the compressibility model (docs/method.md §14).
@@ -149,7 +150,8 @@ def band(case) -> dict:
             if abs(ratio / BUBBLE_RATIO - 1.0) > 0.1 or b.gamma != 1.25 or len(case.bubbles) > 1:
                 notes.append(f"bubbles.{k}: p_g0/p_inf {ratio:.3g}, gamma {b.gamma:g} (measured on one bubble at "
                              f"{BUBBLE_RATIO:g}, 1.25)")
-        return _answer(case, LADDERS["sph-bubble"], n, _levels(LADDERS["sph-bubble"], n, exact=True), notes)
+        return _answer(case, LADDERS["sph-bubble"], n, _with_lattice(case, dx, _levels(LADDERS["sph-bubble"], n, exact=True),
+                                                                    notes), notes)
     R0 = max(charge_radius(c.mass) for c in case.charges)
     if len(case.charges) > 1:
         notes.append("measured for one charge; this case has several")
@@ -227,6 +229,27 @@ def _ode(case) -> dict:
             d = abs(100.0 * (km[q] / gilmore[q] - 1.0))
             quantities[q] = {"low": -d, "high": d, "how": "computed"}
     return _answer(case, ladder, None, quantities, notes)
+
+
+def _with_lattice(case, dx: float, quantities: dict, notes: list) -> dict:
+    """The measured bands (against Keller-Miksis of the run's own initial state) carried to the
+    bubble as the case gives it: the lattice's gas volume makes the run's bubble one of
+    equivalent radius (1 + d) R (solver.build.bubble_volume_ratios), and R_max, R_min and the
+    cycle's times scale with R (Rayleigh: t ~ R_max sqrt(rho / dp)), so each end e becomes
+    (1 + e)(1 + d) - 1, over the case's bubbles' d."""
+    from solver.build import bubble_volume_ratios
+
+    offsets = [v ** (1.0 / 3.0) - 1.0 for v in bubble_volume_ratios(case, dx)]
+    notes.append("includes the lattice's initial bubble volume: equivalent radius "
+                 + ", ".join(f"{100 * d:+.1f} %" for d in offsets) + " against the case's (solver.build)")
+    out = {}
+    for q, b in quantities.items():
+        if b["low"] is None:
+            out[q] = b
+            continue
+        ends = [100.0 * ((1.0 + e / 100.0) * (1.0 + d) - 1.0) for e in (b["low"], b["high"]) for d in offsets]
+        out[q] = {"low": min(ends), "high": max(ends), "how": b["how"] + ", with this case's lattice bubble volume"}
+    return out
 
 
 def _get(case, dotted: str):

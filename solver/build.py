@@ -112,7 +112,7 @@ def build(case) -> Model:
         "n_fluid": int(n),
         "n_wall": int(wr.shape[0]),
         "charge_density": [float(rho[bubble == k][0]) for k in range(len(case.charges))],
-        "bubble_volume_ratio": _bubble_volume_ratios(case, r, mat, index, dx, z_m),
+        "bubble_volume_ratio": bubble_volume_ratios(case, dx),
         "symmetry_factor": 1.0 if math.isnan(z_m) else 2.0,
         "water_eos": "tait" if kinds[index["water"]] == eos.TAIT else "mie-gruneisen",
         "integrator": case.integrator(),
@@ -179,14 +179,23 @@ def _bodies(case, r, z, index, dx):
     return mat, bubble
 
 
-def _bubble_volume_ratios(case, r, mat, index, dx, z_m) -> list[float]:
+def bubble_volume_ratios(case, dx: float) -> list[float]:
     """V_d / (4/3 pi R^3) per bubble: the volume sum(2 pi r dx^2) of the lattice cells whose
-    centres lie inside it (both halves with a symmetry plane) over its sphere's. The gas takes the
-    case's density and pressure in V_d, so the run is of a bubble of equivalent radius
-    R (V_d / V)^(1/3) (service.checks.model_warnings says so)."""
+    centres lie inside it (both halves with a symmetry plane) over its sphere's, from the lattice
+    rows near the bubble alone (cheap: solver.accuracy asks it of every candidate spacing). The gas
+    takes the case's density and pressure in V_d, so the run is of a bubble of equivalent radius
+    R (V_d / V)^(1/3) (service.checks.model_warnings, solver.accuracy's bubble band)."""
+    _, z_min, z_max, _, z_m, _ = extents(case, dx)
     sym = 1.0 if math.isnan(z_m) else 2.0
-    return [float(np.sum(2.0 * np.pi * r[mat == index["bubbles"][k]] * dx * dx)) * sym / (4.0 / 3.0 * np.pi * b.radius**3)
-            for k, b in enumerate(case.bubbles)]
+    nz = int(round((z_max - z_min) / dx))
+    out = []
+    for b in case.bubbles:
+        r = (np.arange(int(b.radius / dx) + 1) + 0.5) * dx
+        j = np.arange(max(int((b.z - b.radius - z_min) / dx) - 1, 0), min(int((b.z + b.radius - z_min) / dx) + 2, nz))
+        rr, zz = np.meshgrid(r, z_min + (j + 0.5) * dx)
+        inside = rr**2 + (zz - b.z) ** 2 < b.radius**2
+        out.append(float(np.sum(2.0 * np.pi * rr[inside] * dx * dx)) * sym / (4.0 / 3.0 * np.pi * b.radius**3))
+    return out
 
 
 def _initial_state(case, r, z, mat, bubble, dx, z_m, kinds, pars, index, p_ref, gravity):

@@ -15,6 +15,7 @@ from service.checks import assess
 from service.settings import Settings
 from service.worker import work
 from solver import accuracy
+from solver.build import bubble_volume_ratios, spacing
 
 pytestmark = pytest.mark.filterwarnings("ignore:Using `httpx` with `starlette.testclient`")
 # The library charge in a closed 0.8 m x 0.8 m tank, the gauge at 0.6 m: the walls lie nearer to
@@ -113,7 +114,7 @@ def test_a_target_nothing_meets_is_refused_naming_the_quantity_and_the_best_band
     finest = accuracy.band(cases.load("shock-tnt-8.3kg", {"model": "1d", "resolution.particles_per_radius": 5000}))
     assert field == "accuracy.peak_pressure" and "+-0.2 %" in message and "1d at 5000 cells" in message
     assert _worst(finest, "peak_pressure") > 0.2  # the committed ladder extrapolated to the schema's finest
-    with pytest.raises(cases.CaseError) as exc:  # gravity makes the ODE's collapse unbanded; the SPH's is +11-14 %
+    with pytest.raises(cases.CaseError) as exc:  # gravity makes the ODE's collapse unbanded; the SPH's is +18-19 %
         _pick("bubble-single", **{"accuracy.min_radius": 0.01})
     assert exc.value.errors[0][0] == "accuracy.min_radius"
 
@@ -122,10 +123,14 @@ def test_a_bubble_target_picks_the_ode_where_its_band_holds_and_the_measured_sph
     chosen, record = _pick("bubble-single", **{"accuracy.collapse_time": 0.035})
     assert chosen.model == "ode" and 0.0 < -record["band"]["collapse_time"]["low"] < 1.0  # Keller-Miksis against Gilmore
     # bubble-single's gravity (zeta 1.3e-3) leaves the ODE's R_min unbanded: the SPH's measured band picks
-    chosen, record = _pick("bubble-single", **{"accuracy.min_radius": 0.15})
+    # (+13.8 % at R0/dx = 3.06 against the run's own initial state, and +4.8 % in radius from the
+    # lattice's bubble volume there: +19.3 % against the bubble as given; 15 % is refused)
+    chosen, record = _pick("bubble-single", **{"accuracy.min_radius": 0.20})
     level = next(iter(accuracy.LADDERS["sph-bubble"].levels))
     assert (chosen.model, record["resolution"]) == ("sph", pytest.approx(level))
-    assert record["band"]["min_radius"]["low"] == accuracy.LADDERS["sph-bubble"].levels[level]["min_radius"][0]
+    offset = bubble_volume_ratios(chosen, spacing(chosen))[0] ** (1 / 3)
+    measured = accuracy.LADDERS["sph-bubble"].levels[level]["min_radius"][0]
+    assert record["band"]["min_radius"]["low"] == pytest.approx(100 * ((1 + measured / 100) * offset - 1))
     assert "not spherical" in next(r["reason"] for r in record["rejected"] if r["candidate"] == "ode")
 
 
