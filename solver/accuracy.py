@@ -239,6 +239,8 @@ def _with_lattice(case, dx: float, quantities: dict, notes: list) -> dict:
     (1 + e)(1 + d) - 1, over the case's bubbles' d."""
     from solver.build import bubble_volume_ratios
 
+    if all(b["low"] is None for b in quantities.values()):
+        return quantities  # not measured at this resolution: nothing to carry
     offsets = [v ** (1.0 / 3.0) - 1.0 for v in bubble_volume_ratios(case, dx)]
     notes.append("includes the lattice's initial bubble volume: equivalent radius "
                  + ", ".join(f"{100 * d:+.1f} %" for d in offsets) + " against the case's (solver.build)")

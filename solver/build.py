@@ -181,20 +181,26 @@ def _bodies(case, r, z, index, dx):
 
 def bubble_volume_ratios(case, dx: float) -> list[float]:
     """V_d / (4/3 pi R^3) per bubble: the volume sum(2 pi r dx^2) of the lattice cells whose
-    centres lie inside it (both halves with a symmetry plane) over its sphere's, from the lattice
-    rows near the bubble alone (cheap: solver.accuracy asks it of every candidate spacing). The gas
-    takes the case's density and pressure in V_d, so the run is of a bubble of equivalent radius
+    centres lie inside it (both halves with a symmetry plane) over its sphere's. Row by row of
+    the lattice near the bubble: the first n cells of a row (r_i = (i + 1/2) dx) hold
+    pi n^2 dx^3, n from the chord and then corrected by the build's own test, so the cost is
+    one operation per row (solver.accuracy asks it of candidate spacings). The gas takes the
+    case's density and pressure in V_d, so the run is of a bubble of equivalent radius
     R (V_d / V)^(1/3) (service.checks.model_warnings, solver.accuracy's bubble band)."""
     _, z_min, z_max, _, z_m, _ = extents(case, dx)
     sym = 1.0 if math.isnan(z_m) else 2.0
     nz = int(round((z_max - z_min) / dx))
     out = []
     for b in case.bubbles:
-        r = (np.arange(int(b.radius / dx) + 1) + 0.5) * dx
         j = np.arange(max(int((b.z - b.radius - z_min) / dx) - 1, 0), min(int((b.z + b.radius - z_min) / dx) + 2, nz))
-        rr, zz = np.meshgrid(r, z_min + (j + 0.5) * dx)
-        inside = rr**2 + (zz - b.z) ** 2 < b.radius**2
-        out.append(float(np.sum(2.0 * np.pi * rr[inside] * dx * dx)) * sym / (4.0 / 3.0 * np.pi * b.radius**3))
+        dz2 = (z_min + (j + 0.5) * dx - b.z) ** 2
+
+        def inside(i):
+            return ((i + 0.5) * dx) ** 2 + dz2 < b.radius**2  # as _bodies tests the cell centres
+
+        n = np.maximum(np.ceil(np.sqrt(np.maximum(b.radius**2 - dz2, 0.0)) / dx - 0.5), 0.0)
+        n = n + inside(n) - ((n > 0) & ~inside(n - 1))
+        out.append(float(np.sum(np.pi * n**2 * dx**3)) * sym / (4.0 / 3.0 * np.pi * b.radius**3))
     return out
 
 

@@ -108,3 +108,15 @@ def test_one_d_wall_time_follows_the_committed_ladder():
         if n >= 200:
             estimated = cost.one_d_wall_time(8.3, n, 2.1e-3)
             assert 1 / 1.5 < estimated / wall < 1.5, (n, estimated, wall)
+
+
+def test_the_bubble_lattice_volume_is_cheap_and_tends_to_the_sphere():
+    """solver.build.bubble_volume_ratios works row by row (a fuzzed dx of 1e-7 m once made the
+    estimator build a 1e11-cell grid and die); at R0/dx = 3060 the lattice holds the sphere's
+    volume to ~1e-6, and a band at an unmeasured spacing does not ask for it."""
+    from solver.build import bubble_volume_ratios
+
+    fine = cases.load("bubble-single", {"resolution.dx": 1.0e-6})
+    assert abs(bubble_volume_ratios(fine, 1.0e-6)[0] - 1.0) < 1.0e-4
+    band = accuracy.band(cases.load("bubble-single", {"resolution.dx": 1.0e-7}))
+    assert all(q["low"] is None for q in band["quantities"].values())
