@@ -128,10 +128,24 @@ def model_warnings(model) -> list[str]:
     for k, ratio in enumerate(info.get("bubble_volume_ratio", [])):
         dr = ratio ** (1.0 / 3.0) - 1.0
         if abs(dr) > BUBBLE_RADIUS_WARN:
+            better = fitting_spacing(model.case, model.dx)
             out.append(f"bubbles.{k}: the lattice at dx = {model.dx:.4g} m puts {ratio:.3f} x its volume into its "
                        f"particles (equivalent radius {100 * dr:+.1f} %), so the run is of that bubble: R_max and the "
-                       f"period move by about as much; a dx that fits the radius better removes it")
+                       "period move by about as much"
+                       + (f"; resolution.dx = {better:.4g} m fits every bubble within 1 %" if better else ""))
     return out + _gauge_warnings(model)
+
+
+def fitting_spacing(case, dx: float) -> float | None:
+    """The coarsest spacing from dx down to 0.8 dx (steps of 0.5 %) at which every bubble's lattice
+    volume has its equivalent radius within BUBBLE_RADIUS_WARN of the case's; None if none does."""
+    from solver.build import bubble_volume_ratios
+
+    for k in range(1, 41):
+        trial = dx * (1.0 - 0.005 * k)
+        if all(abs(v ** (1.0 / 3.0) - 1.0) <= BUBBLE_RADIUS_WARN for v in bubble_volume_ratios(case, trial)):
+            return trial
+    return None
 
 
 def _gauge_warnings(model) -> list[str]:

@@ -191,3 +191,12 @@ def test_a_bubble_the_lattice_misses_is_warned():
         warned = any(w.startswith("bubbles.0: the lattice") for w in model_warnings(model))
         assert warned == (abs(ratio ** (1 / 3) - 1) > BUBBLE_RADIUS_WARN), (dx, ratio)
     assert warned is False and ratio < 1.0  # 0.6 mm: within 1 %
+    # the warning at 1 mm names a finer spacing that fits: a model built there holds the bubble
+    # within 1 % in radius
+    [warning] = [w for w in model_warnings(build(cases.load("bubble-single", {"resolution.dx": 1.0e-3})))
+                 if w.startswith("bubbles.0")]
+    dx = float(warning.split("resolution.dx = ")[1].split(" m")[0])
+    model = build(cases.load("bubble-single", {"resolution.dx": dx}))
+    rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
+    ratio = rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
+    assert 8.0e-4 <= dx < 1.0e-3 and abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (dx, ratio)
