@@ -76,7 +76,9 @@ ALPHAS = {"tait": (0.0077, 0.004), "mg": (0.005,)}
 # (numerics.alpha_switch)
 SWITCHED = (("tait", DX, 0.0, 4), ("tait", 0.8e-3, 0.0, 4), ("mg", DX, 0.0, 4), ("tait", DX, 0.005, 4),
             ("tait", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 4), ("mg", 0.8e-3, 0.005, 4), ("mg", DX, 0.005, 8),
-            ("mg", 0.6e-3, 0.005, 4))
+            ("mg", 0.6e-3, 0.005, 4),
+            # the spacing that holds the library bubble's volume (0.756 mm: 1.018 x, service.checks.fitting_spacing)
+            ("tait", 0.756e-3, 0.005, 4), ("mg", 0.756e-3, 0.005, 4))
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)
@@ -98,7 +100,7 @@ def runs() -> dict[str, dict]:
     # the resolution ladder of the row nearest to physical water
     out["sphere-4-mg-a0.005-0.8mm"] = {"dx": 0.8e-3, "treatment": "sphere", "distance": 4, "water": "mg", "alpha": 0.005}
     for water, dx, alpha_min, dist in SWITCHED:  # the compression switch at the library alpha
-        label = f"sphere-{dist}-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:.1f}mm")
+        label = f"sphere-{dist}-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:g}mm")
         out[label] = {"dx": dx, "treatment": "sphere", "distance": dist, "water": water, "alpha_min": alpha_min}
     return out
 
