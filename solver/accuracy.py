@@ -14,8 +14,8 @@ reference over reference). A band is the range over the measured gauges at that 
   (benchmarks/spherical_reference.txt and shock_convergence.txt's extrapolated peaks).
 * Empirical tier: the Zamyshlyaev-Yakovlev peak against the same converged 1-D peak at those
   distances (shock_convergence.txt).
-* SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1 mm
-  and 0.8 mm = R0/3.06 and R0/3.83, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water
+* SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1,
+  0.8 and 0.756 mm = R0/3.06, R0/3.83 and R0/4.05, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water
   at its artificial sound speed, the library's compression-switched viscosity) against
   Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
@@ -102,8 +102,9 @@ LADDERS = {
         n: {"peak_pressure": tuple(sorted((100.0 * (a / 132.13 - 1.0), 100.0 * (b / 50.84 - 1.0))))}
         for n, a, b in ((25, 116.761, 44.401), (50, 123.291, 47.040), (100, 127.103, 48.640), (200, 129.328, 49.577),
                         (400, 130.567, 50.114), (800, 131.288, 50.412), (1600, 131.668, 50.580))}),
-    # benchmarks/bubble_single.txt, sphere-4-tait-sw0.005 and sphere-4-tait-sw0.005-0.8mm, the KM c=1480 columns
-    "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait-sw0.005, sphere-4-tait-sw0.005-0.8mm)",
+    # benchmarks/bubble_single.txt, sphere-4-tait-sw0.005, -0.8mm and -0.756mm, the KM c=1480 columns
+    "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait-sw0.005, sphere-4-tait-sw0.005-0.8mm, "
+                         "sphere-4-tait-sw0.005-0.756mm)",
                          "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
                          "sphere of 4 R_max, h = 2 dx, Tait water at its artificial c, the library's viscosity, "
                          "against Keller-Miksis of the same initial state at c = 1480 m/s",
@@ -112,6 +113,8 @@ LADDERS = {
                "min_radius": (13.8, 13.8)},
         3.83: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.5, -1.5),
                "min_radius": (11.3, 11.3)},
+        4.05: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.3, -1.3),
+               "min_radius": (11.7, 11.7)},
     }),
 }
 # Supponen et al. (J. Fluid Mech. 2016; docs/references.md): a collapse of anisotropy zeta = |grad p| R_max / dp below 1e-3
