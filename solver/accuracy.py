@@ -107,7 +107,8 @@ LADDERS = {
                          "sphere-4-tait-sw0.005-0.756mm)",
                          "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
                          "sphere of 4 R_max, h = 2 dx, Tait water at its artificial c, the library's viscosity, "
-                         "against Keller-Miksis of the same initial state at c = 1480 m/s",
+                         "against Keller-Miksis of the same initial state at c = 1480 m/s (carried to the case's bubble "
+                         "as given with its own lattice volume: notes)",
                          "particles per bubble radius", {
         3.06: {"max_radius_time": (-3.4, -3.4), "max_radius": (-4.1, -4.1), "collapse_time": (-2.2, -2.2),
                "min_radius": (13.8, 13.8)},
