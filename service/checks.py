@@ -123,16 +123,14 @@ def model_warnings(model) -> list[str]:
     gauges in a sponge layer, where the waves are damped on purpose and the recorded pressure is
     not the free field's; bubbles whose lattice cells hold a volume whose equivalent radius is
     more than BUBBLE_RADIUS_WARN off the case's (solver.build, info["bubble_volume_ratio"])."""
-    info = getattr(model, "info", {})
-    out = []
-    for k, ratio in enumerate(info.get("bubble_volume_ratio", [])):
-        dr = ratio ** (1.0 / 3.0) - 1.0
-        if abs(dr) > BUBBLE_RADIUS_WARN:
-            better = fitting_spacing(model.case, model.dx)
-            out.append(f"bubbles.{k}: the lattice at dx = {model.dx:.4g} m puts {ratio:.3f} x its volume into its "
-                       f"particles (equivalent radius {100 * dr:+.1f} %), so the run is of that bubble: R_max and the "
-                       "period move by about as much"
-                       + (f"; resolution.dx = {better:.4g} m fits every bubble within 1 %" if better else ""))
+    ratios = getattr(model, "info", {}).get("bubble_volume_ratio", [])
+    off = [(k, v, v ** (1.0 / 3.0) - 1.0) for k, v in enumerate(ratios)]
+    off = [(k, v, dr) for k, v, dr in off if abs(dr) > BUBBLE_RADIUS_WARN]
+    better = fitting_spacing(model.case, model.dx) if off else None  # one search serves every bubble
+    hint = f"; resolution.dx = {better:.4g} m fits every bubble within 1 %" if better else ""
+    out = [f"bubbles.{k}: the lattice at dx = {model.dx:.4g} m puts {ratio:.3f} x its volume into its particles "
+           f"(equivalent radius {100 * dr:+.1f} %), so the run is of that bubble: R_max and the period move by about "
+           f"as much{hint}" for k, ratio, dr in off]
     return out + _gauge_warnings(model)
 
 

@@ -46,7 +46,7 @@ import cases
 from cases.free_field import free_field_errors
 from cases.schema import DEFAULT_PARTICLES_PER_RADIUS, SPH_MAX_PER_RADIUS
 
-# benchmarks/throughput.txt: 3.3-4.2 us an RK4 particle-step on one thread (0.24-0.30 M particle-steps/s), the slower end
+# benchmarks/throughput.txt: 3.3-4.2 us an RK4 particle-step on one thread (0.24-0.30 M particle-steps/s)
 SPH_PARTICLE_STEP_S = 4.0e-6
 ONE_D_MAX_PER_RADIUS = 5000.0  # the schema's resolution.particles_per_radius maximum
 STEP = 2.0 ** 0.25  # the ladder's ratio between tried resolutions

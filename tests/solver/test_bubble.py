@@ -183,10 +183,13 @@ def test_a_bubble_the_lattice_misses_is_warned():
     more than service.checks.BUBBLE_RADIUS_WARN off is warned (R_max and the period scale with it)."""
     from service.checks import BUBBLE_RADIUS_WARN, model_warnings
 
+    def recorded(model):  # the initial gas volume the bubble rows record, over the sphere's
+        rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
+        return rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
+
     for dx in (1.0e-3, 6.0e-4):
         model = build(cases.load("bubble-single", {"resolution.dx": dx}))
-        rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
-        ratio = rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
+        ratio = recorded(model)
         assert math.isclose(model.info["bubble_volume_ratio"][0], ratio, rel_tol=1e-9)
         warned = any(w.startswith("bubbles.0: the lattice") for w in model_warnings(model))
         assert warned == (abs(ratio ** (1 / 3) - 1) > BUBBLE_RADIUS_WARN), (dx, ratio)
@@ -196,7 +199,5 @@ def test_a_bubble_the_lattice_misses_is_warned():
     [warning] = [w for w in model_warnings(build(cases.load("bubble-single", {"resolution.dx": 1.0e-3})))
                  if w.startswith("bubbles.0")]
     dx = float(warning.split("resolution.dx = ")[1].split(" m")[0])
-    model = build(cases.load("bubble-single", {"resolution.dx": dx}))
-    rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
-    ratio = rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
+    ratio = recorded(build(cases.load("bubble-single", {"resolution.dx": dx})))
     assert 8.0e-4 <= dx < 1.0e-3 and abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (dx, ratio)
