@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import shutil
+import threading
 import traceback
 import uuid
 from contextlib import contextmanager
@@ -95,22 +96,54 @@ class ResultsWriter(store.RunWriter):
     """The run's ``store.RunWriter``, with the warnings that the built model gives about its
     gauges and bubbles (``service.checks.model_warnings``) added to the results' ``warnings`` at start, the
     record of an accuracy target's pick as their ``selection`` (``service.select``), and a run
-    stopped by ``CancelRequested`` (which the solver records as failed) recorded as dismissed."""
+    stopped by ``CancelRequested`` (which the solver records as failed) recorded as dismissed once
+    ``cancelled`` is set.
 
-    def __init__(self, run_dir: Path, warnings: list[str], cancelled: Callable[[], bool],
-                 selection: dict | None = None):
+    ``dismiss()`` ends the results as dismissed from any thread, and every later write is dropped:
+    a worker whose main thread the cancel cannot interrupt (inside the compiler's C++ code, where
+    no Python signal handler runs) ends the run at once from its lease thread, and the main thread
+    writes nothing more when it comes back."""
+
+    def __init__(self, run_dir: Path, warnings: list[str], selection: dict | None = None):
         super().__init__(run_dir)
-        self.warnings, self.cancelled, self.selection = warnings, cancelled, selection
+        self.warnings, self.selection = warnings, selection
+        self.cancelled = False
+        self.ended = False
+        self._guard = threading.RLock()
 
     def start(self, layout: dict[str, Any]) -> None:
         attrs = layout.get("attrs") or {}
         attrs = attrs | {"warnings": [*attrs.get("warnings", []), *self.warnings]}
-        super().start(layout | {"attrs": attrs | ({"selection": self.selection} if self.selection else {})})
+        with self._guard:
+            if not self.ended:
+                super().start(layout | {"attrs": attrs | ({"selection": self.selection} if self.selection else {})})
+
+    def _write(name):  # noqa: N805  (a method factory of this class body)
+        def method(self, *args, **kwargs):
+            with self._guard:
+                if not self.ended:
+                    getattr(store.RunWriter, name)(self, *args, **kwargs)
+        method.__name__ = name
+        return method
+
+    gauges, bubbles, diagnostics = _write("gauges"), _write("bubbles"), _write("diagnostics")
+    snapshot, checkpoint, flush = _write("snapshot"), _write("checkpoint"), _write("flush")
+    del _write
 
     def finish(self, status: str, message: str | None = None, wall_time: float = 0.0) -> None:
-        if self.cancelled():
-            status, message = "dismissed", "cancelled on request"
-        super().finish(status, message, wall_time)
+        with self._guard:
+            if self.ended:
+                return
+            if self.cancelled:
+                status, message = "dismissed", "cancelled on request"
+            if self._root is not None:  # started
+                super().finish(status, message, wall_time)
+            self.ended = True
+
+    def dismiss(self) -> None:
+        """End the results as dismissed now (see the class docstring)."""
+        self.cancelled = True
+        self.finish("dismissed")
 
 
 def execute(
@@ -119,13 +152,14 @@ def execute(
     progress: Progress | None = None,
     should_stop: Callable[[], bool] | None = None,
     phase: Phase | None = None,
-    cancelled: Callable[[], bool] = lambda: False,
+    attach: Callable[[ResultsWriter], None] | None = None,
     selection: dict | None = None,
 ) -> dict[str, Any]:
     """Run ``case`` (a validated ``cases.Case``) into ``run_dir``; returns ``solver.run``'s
     summary. A numerical blow-up raises ``solver.SolverError`` after the writer recorded it; a
     case the solver refuses, ``cases.CaseError``. ``phase``: see the module docstring;
-    ``cancelled()`` tells the writer that a ``CancelRequested`` stopped the run. A case with an
+    ``attach(writer)`` is handed the ``ResultsWriter`` before it starts (a worker's lease marks it
+    cancelled, or dismisses it). A case with an
     accuracy target runs as the case it picks (``service.select.resolve``); the record of the
     pick, or ``selection`` for a case already picked so, goes into the results' attributes."""
     import solver
@@ -143,7 +177,9 @@ def execute(
         case, selection = resolve(case)
     model = build(case, state)
     phase(None)
-    writer = ResultsWriter(run_dir, model_warnings(model), cancelled, selection)
+    writer = ResultsWriter(run_dir, model_warnings(model), selection)
+    if attach is not None:
+        attach(writer)
     with compile_phases(phase):
         return solver.run(model, writer, progress=progress, should_stop=should_stop)
 
@@ -184,7 +220,7 @@ def execute_job(
     progress: Progress | None = None,
     should_stop: Callable[[], bool] | None = None,
     phase: Phase | None = None,
-    cancelled: Callable[[], bool] = lambda: False,
+    attach: Callable[[ResultsWriter], None] | None = None,
 ) -> Outcome:
     """``execute`` for a queued job (see the module docstring). ``CancelRequested`` and the
     infrastructure errors propagate."""
@@ -193,7 +229,7 @@ def execute_job(
 
     try:
         case = cases.load_dict(case_json)
-        summary = execute(case, run_dir, progress, should_stop, phase, cancelled)
+        summary = execute(case, run_dir, progress, should_stop, phase, attach)
         outcome = Outcome(summary["status"], summary.get("message"), jsonable(summary))
     except cases.CaseError as exc:
         outcome = Outcome("failed", f"the case cannot run: {exc}", failure="case")
@@ -205,8 +241,13 @@ def execute_job(
         error_id = uuid.uuid4().hex[:16]
         log.error("internal error %s in run %s:\n%s", error_id, Path(run_dir).name, traceback.format_exc())
         outcome = Outcome("failed", f"internal error {error_id}; the worker's log has its details", failure="internal")
-    try:
-        outcome.warnings = list(store.open_run(run_dir).attrs.get("warnings") or [])
-    except FileNotFoundError:  # it wrote no results
-        pass
+    outcome.warnings = results_warnings(run_dir)
     return outcome
+
+
+def results_warnings(run_dir: str | Path) -> list[str] | None:
+    """The ``warnings`` of a run's results, None when it wrote none."""
+    try:
+        return list(store.open_run(run_dir).attrs.get("warnings") or [])
+    except FileNotFoundError:
+        return None

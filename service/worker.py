@@ -12,7 +12,12 @@ is interrupted in the worker's main thread: the lease sends it ``SIGUSR1``, whos
 ``runner.CancelRequested`` while such a phase lasts. A handler that runs inside a callback from C
 (llvmlite's object cache calls back into Python while Numba compiles) has its exception dropped by
 the interpreter, which reports it to ``sys.unraisablehook``: the lease's hook then re-arms the
-handler and the lease thread signals again at its next poll, until one raise gets through.
+handler and the lease thread signals again at its next poll, until one raise gets through. A
+signal cannot interrupt C++ code (LLVM optimising or emitting a kernel holds the main thread for
+seconds on a busy machine): when no raise has got through ``GRACE_S`` after the cancel was seen,
+the lease thread ends the run itself -- the results are closed as dismissed (``runner.
+ResultsWriter.dismiss``, after which the main thread's writes are dropped) and the job is recorded
+as dismissed -- and the main thread unwinds when the compiler returns to Python.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from pathlib import Path
 from service import lifetime
 from service.job import Job
 from service.jobs import JobTable
-from service.runner import INFRASTRUCTURE, CancelRequested, Eta, Outcome, execute_job
+from service.runner import INFRASTRUCTURE, CancelRequested, Eta, Outcome, execute_job, results_warnings
 from service.settings import LEASE_S, Settings
 
 log = logging.getLogger("axisph.worker")
@@ -40,6 +45,9 @@ log = logging.getLogger("axisph.worker")
 PROGRESS_EVERY = 0.25
 # The cancel flag is read this often (s).
 POLL_S = 0.2
+# A cancel in a phase that does not poll and that no raise has ended after this long (s) is ended
+# by the lease thread (module docstring).
+GRACE_S = 0.25
 
 
 def owner_id() -> str:
@@ -68,7 +76,10 @@ class Lease:
         self.cancel = False
         self.lost = False
         self.interrupted = False  # CancelRequested was raised
+        self.ended = False  # the lease thread ended the cancelled run itself
+        self.writer = None  # the run's runner.ResultsWriter, once the runner attaches it
         self._interruptible = False
+        self._cancel_seen: float | None = None
         self._shown: str | None = None  # the phase shown in the progress info until the first chunk
         self._eta = Eta()
         self._pending: dict | None = None
@@ -89,8 +100,29 @@ class Lease:
             self.lost = True
         elif answer:
             self.cancel = True
-            if self._main and self._interruptible and not self.interrupted:  # (again, after a dropped raise)
-                signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
+            if self._signal():
+                self._cancel_seen = self._cancel_seen or time.monotonic()
+                if time.monotonic() - self._cancel_seen >= GRACE_S and not self.ended:
+                    self._end()
+
+    def _signal(self) -> bool:
+        """SIGUSR1 to the main thread while it is in a phase that a cancel interrupts and no raise
+        got through (again, after a dropped one); whether it was sent."""
+        if self._main and self._interruptible and not self.interrupted:
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
+            return True
+        return False
+
+    def _end(self) -> None:
+        """End the cancelled run from the lease thread (module docstring)."""
+        self.ended = True
+        if self.writer is not None:
+            self.writer.dismiss()
+        try:
+            self.table.finish(self.job_id, self.owner, "dismissed", "cancelled on request",
+                              warnings=None if self.writer is None else results_warnings(self.writer.run_dir))
+        except sqlite3.Error as exc:  # the lease, no longer renewed, expires: the next claim dismisses it
+            log.warning("job %s: recording its cancel failed: %s", self.job_id, exc)
 
     def _write(self) -> None:
         """One heartbeat. A failed one (the table busy or unreachable) is logged and the next
@@ -108,6 +140,9 @@ class Lease:
 
     def _beat(self) -> None:
         while not self._done.wait(POLL_S):
+            if self.ended:  # no job left in the table: only the main thread to unwind
+                self._signal()
+                continue
             due = self.lease_s / 3.0 if self._pending is None else PROGRESS_EVERY
             if time.monotonic() - self._last_write >= due:
                 self._write()
@@ -119,10 +154,15 @@ class Lease:
 
     # --- the main thread ----------------------------------------------------------------------
 
+    def _interrupt(self) -> None:
+        self.interrupted = True
+        if self.writer is not None:
+            self.writer.cancelled = True
+        raise CancelRequested(f"run {self.job_id} cancelled")
+
     def _on_signal(self, signum, frame) -> None:
         if self._interruptible and not self.interrupted:
-            self.interrupted = True
-            raise CancelRequested(f"run {self.job_id} cancelled")
+            self._interrupt()
 
     def _on_unraisable(self, unraisable) -> None:
         if isinstance(unraisable.exc_value, CancelRequested):
@@ -137,8 +177,13 @@ class Lease:
             self._shown = text
             self._pending = {"fraction": 0.0, "t": 0.0, "wall_time": 0.0, "info": {"phase": text}}
         if self._interruptible and self.cancel and not self.interrupted:
-            self.interrupted = True
-            raise CancelRequested(f"run {self.job_id} cancelled")
+            self._interrupt()
+
+    def attach(self, writer) -> None:
+        """``runner.execute``'s ``attach``: the run's writer, dismissed at once if the run ended."""
+        self.writer = writer
+        if self.ended:
+            writer.dismiss()
 
     def progress(self, fraction: float, t: float, info: dict) -> None:
         self._pending = progress_record(fraction, t, info, self._eta)
@@ -166,7 +211,7 @@ def run_claimed(table: JobTable, settings: Settings, job: Job, owner: str, shutd
     lease = Lease(table, job, owner, settings.lease_s, shutdown)
     try:
         outcome = execute_job(job.case, settings.run_dir(job.id), progress=lease.progress,
-                              should_stop=lease.should_stop, phase=lease.phase, cancelled=lambda: lease.interrupted)
+                              should_stop=lease.should_stop, phase=lease.phase, attach=lease.attach)
     except CancelRequested:
         outcome = Outcome("dismissed", "cancelled on request")
     except INFRASTRUCTURE as exc:
@@ -177,6 +222,8 @@ def run_claimed(table: JobTable, settings: Settings, job: Job, owner: str, shutd
                                      f"error {error_id} in the worker's log)")
         return
     lease.close()
+    if lease.ended:  # the lease thread recorded the end
+        return
     if lease.lost:
         log.warning("job %s: lease lost; another worker holds it", job.id)
         return

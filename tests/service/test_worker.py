@@ -1,21 +1,25 @@
 """How a worker ends a job: the solver's verdict fails it at once, an infrastructure failure
 queues it again, and a cancel in a phase that does not poll acts even when its first raise is
-dropped inside a callback from C."""
+dropped inside a callback from C, or when the main thread is in C code that no signal handler
+interrupts."""
 
 import ctypes
 import ctypes.util
+import hashlib
 import threading
 import time
 
+import numpy as np
 import pytest
 
 import cases
 import store
 from service.jobs import JobTable
-from service.runner import COMPILING, CancelRequested
+from service.runner import COMPILING, CancelRequested, ResultsWriter
 from service.settings import Settings
 from service.worker import POLL_S, Lease, run_claimed, work
 from tests.servers import QUICK, SPH
+from tests.store.store_synthetic import layout_of, rows, shock_case
 
 
 def test_blow_up_fails_at_once_with_the_solvers_message(tmp_path, sph_compiled):
@@ -78,3 +82,63 @@ def test_a_cancel_dropped_in_a_callback_from_c_is_raised_again(tmp_path):
         assert time.monotonic() - start < 1.0
     finally:
         lease.close()
+
+
+def _c_code_for(seconds: float):
+    """A call that holds the main thread in C for about ``seconds`` (PBKDF2 in OpenSSL: no Python
+    runs inside it, so a signal handler waits for its return, as it does while LLVM optimises a
+    kernel); the iteration count is timed on this machine first."""
+    n = 20_000
+    start = time.perf_counter()
+    hashlib.pbkdf2_hmac("sha256", b"key", b"salt", n)
+    n = max(n, int(n * seconds / (time.perf_counter() - start)))
+    return lambda: hashlib.pbkdf2_hmac("sha256", b"key", b"salt", n)
+
+
+def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_path):
+    """The main thread is in C for 3 s after the cancel: within a second the lease thread has
+    closed the results as dismissed and recorded the job so; the main thread raises
+    CancelRequested as soon as it is back, and what its unwinding hands the writer is dropped."""
+    table = JobTable(tmp_path / "jobs.sqlite")
+    case = shock_case()
+    table.submit(case.model_dump(mode="json"), cases.case_hash(case))
+    lease = Lease(table, table.claim("w", 10), "w", 10, threading.Event())
+    writer = ResultsWriter(tmp_path / "run", [])
+    lease.attach(writer)
+    writer.start(layout_of(case))
+    t = np.array([0.0])
+    writer.gauges(t, rows("gauges", case, t)["pressure"])
+    c_code = _c_code_for(3.0)
+    seen = {}
+
+    def watch(start):
+        while "dismissed" not in seen and time.monotonic() - start < 5.0:
+            if table.get(lease.job_id).status == "dismissed":
+                seen["dismissed"] = time.monotonic() - start
+                seen["results"] = store.open_run(tmp_path / "run").attrs["status"]
+            time.sleep(0.01)
+
+    try:
+        lease.phase(COMPILING)
+        start = time.monotonic()
+        table.cancel(lease.job_id)
+        watcher = threading.Thread(target=watch, args=(start,))
+        watcher.start()
+        with pytest.raises(CancelRequested):
+            try:
+                c_code()
+            finally:
+                back = time.monotonic() - start
+            while time.monotonic() - start < back + 5.0:
+                time.sleep(0.01)  # a Python phase that does not poll
+        assert time.monotonic() - start < back + 1.0
+        # what the solver's unwinding hands over (its last rows, its end as failed): dropped
+        writer.gauges(np.array([1e-6]), rows("gauges", case, np.array([1e-6]))["pressure"])
+        writer.finish("failed", "CancelRequested")
+        watcher.join()
+    finally:
+        lease.close()
+    # ended within a second, while the C code still held the main thread
+    assert seen.get("dismissed", 99.0) < min(1.0, back) and seen["results"] == "dismissed", (seen, back)
+    run = store.open_run(tmp_path / "run")
+    assert run.attrs["status"] == "dismissed" and run.gauges.sizes["time"] == 1
