@@ -75,7 +75,7 @@ def left_out(model, st) -> list[str]:
                    "with gravity)")
     out.append(f"walls {dom['walls']} with their Adami state (ghosts.wall_state in Stepper.stage)" if dom["walls"]
                else "walls and ghosts.wall_state left out (sphere: domain.extents gives no walls)")
-    out.append(f"sponge {dom['sponge']:.3g} m (motion.sponge in Stepper.step)" if dom["sponge"] > 0 and dom["walls"]
+    out.append(f"sponge {dom['sponge']:.3g} m (sponge.Layers in Stepper.step)" if dom["sponge"] > 0 and dom["walls"]
                else "sponge left out (sphere)")
     out.append("far-field layer (farfield.Boundary) " + ("in" if model.sphere else "left out (box domain)")
                + "; far-field volume records " + ("in" if st.records else "left out (Stepper.records)"))

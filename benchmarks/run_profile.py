@@ -46,7 +46,7 @@ CATEGORIES = {
     "integrator": ["solver.step:Stepper._rk4", "solver.motion:advance", "solver.motion:time_step",
                    "solver.motion:reflect", "solver.step:_first_bad"],
     "shifting": ["solver.motion:shift"],
-    "sponge": ["solver.motion:sponge", "solver.step:Stepper._far_field"],
+    "sponge": ["solver.sponge:relax", "solver.sponge:Layers.target"],
     "VAS": ["solver.vas:adapt"],
     "far field": ["solver.farfield:record", "solver.farfield:Boundary.update", "solver.farfield:Boundary.impose",
                   "solver.farfield:Boundary.lattice_rows", "solver.farfield:Boundary.freeze"],

@@ -22,15 +22,12 @@ import math
 
 import numpy as np
 
-from solver import eos, remap
+from solver import eos, remap, sponge
 from solver.domain import extents, lattice, wall_lattice
 from solver.eos import charge_radius
 from solver.model import Model, Particles
 from solver.tiers import ambient_pressure, bubble_names
 
-# Sponge strength sigma_max = SPONGE_STRENGTH c / L_s: chosen by tests/solver/test_sponge.py,
-# which measures the reflected/incident amplitude for a plane pulse (see its docstring).
-SPONGE_STRENGTH = 6.0
 TAIT_DENSITY_VARIATION = 0.02  # allowed |rho/rho0 - 1| of Tait water in the bubble stage
 
 
@@ -135,7 +132,7 @@ def build(case) -> Model:
         box=(r_max, z_min, z_max),
         sponge={"width": width, "walls": walls, "velocity": case.domain.sponge_velocity,
                 "far_field": case.domain.sponge_far_field, "c": c_water,
-                "sigma_max": SPONGE_STRENGTH * c_water / width if width > 0 else 0.0},
+                "sigma_max": sponge.strength(c_water, width)},
         gravity=gravity,
         p_ref=p_ref,
         gauges=_gauges(case, z_m, sphere, r_max, z_min, z_max),

@@ -28,7 +28,7 @@ whose particles beyond ``radius`` form a layer of 2h + dx whose velocity, densit
 set to this field after every step (``impose``; the integrator leaves them alone within the step,
 ``Boundary.freeze``), with the renormalisation rows of a full lattice (they lack neighbours
 outside, ``Boundary.lattice_rows``) and no shifting; and the far-field sponge target of a box
-(``domain.sponge_far_field``, solver/motion.py sponge), which takes the total volume's V'' at the
+(``domain.sponge_far_field``, solver/sponge.py), which takes the total volume's V'' at the
 sponge's inner edge with a long window (SPONGE_WINDOW) so that it relaxes only the slow part.
 """
 
@@ -133,7 +133,7 @@ def record(model, t: float) -> dict:
 
 def sponge_amplitude(model, t_ret: float) -> float:
     """A = rho0 V''(t_ret) / (4 pi) of the total gas volume, with the sponge's long window: the
-    far-field sponge target p_inf(z) + A / |x - x_c| (solver/motion.py sponge)."""
+    far-field sponge target p_inf(z) + A / |x - x_c| (solver/sponge.py)."""
     hist = model.far_field
     _, vdd = derivatives(hist["t"], np.ascontiguousarray(hist["v"].sum(axis=1)), t_ret, SPONGE_WINDOW)
     return model.case.water.rho0 * vdd / (4.0 * math.pi)

@@ -1,5 +1,5 @@
-"""Per-particle update kernels: EOS refresh, time step, state updates with axis reflection,
-particle shifting and sponge-layer relaxation (docs/method.md §5, §7, §8, §10).
+"""Per-particle update kernels: EOS refresh, time step, state updates with axis reflection and
+particle shifting (docs/method.md §5, §8, §10; the sponge layers' relaxation is solver/sponge.py).
 
 Only the kernels with real work per particle (EOS, shifting) run in parallel; the memory-bound
 one-line loops are serial: each parallel region ends in a barrier, and on a shared 2-core machine a
@@ -144,48 +144,3 @@ def shift(n, ext, ptr, nbr, h, dx0, coef, cap, z_m):
         sr[i] = ddx
         sz[i] = ddz
     return sr, sz
-
-
-@njit(cache=True)
-def _sponge_depth(r, z, r_max, z_min, z_max, width, walls):
-    """Signed distance past the sponge's inner edge, in metres (largest over the sponged walls;
-    negative inside the interior). ``walls`` flags (outer, bottom, top)."""
-    d = -np.inf
-    if walls[0]:
-        d = max(d, r - (r_max - width))
-    if walls[1]:
-        d = max(d, (z_min + width) - z)
-    if walls[2]:
-        d = max(d, z - (z_max - width))
-    return d
-
-
-@njit(cache=True)
-def sponge(y, mat, mat_kind, mat_par, dt, r_max, z_min, z_max, width, walls, sigma_max, p_ref, rho_ref, gravity,
-           velocity, amp, z_c):
-    """Sponge layers next to the walls (docs/method.md §7): inside a layer of width L_s, relax
-    u -> 0 and (rho, e) -> the ambient state with rate sigma = sigma_max s^2, s in [0, 1] the
-    depth into the layer (0 at its inner edge, 1 at the wall), applied as the exact exponential
-    factor exp(-sigma dt) so it is unconditionally stable. ``walls`` flags (outer, bottom, top).
-    The ambient state is the hydrostatic pressure p_ref - rho_ref g z plus the far field
-    amp / |x - x_c| (x_c = (0, z_c); amp = 0 without cases.schema.Domain.sponge_far_field), with
-    e = 0. ``velocity`` False leaves u alone (the pressure-release layer of
-    ``cases.schema.Domain.sponge_velocity``)."""
-    for i in prange(y.shape[1]):
-        k = mat_kind[mat[i]]
-        if eos.is_gas(k):
-            continue
-        s = _sponge_depth(y[0, i], y[1, i], r_max, z_min, z_max, width, walls) / width
-        if s <= 0.0:
-            continue
-        s = min(s, 1.0)
-        fac = math.exp(-sigma_max * s * s * dt)
-        p_amb = p_ref - rho_ref * gravity * y[1, i]
-        if amp != 0.0:
-            p_amb += amp / math.sqrt(y[0, i] ** 2 + (y[1, i] - z_c) ** 2)
-        rho_amb = eos.density(k, mat_par[mat[i]], p_amb, 0.0)
-        if velocity:
-            y[2, i] *= fac
-            y[3, i] *= fac
-        y[4, i] = rho_amb + (y[4, i] - rho_amb) * fac
-        y[5, i] *= fac

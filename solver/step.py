@@ -10,7 +10,7 @@ pass 2 (rates). ``Stepper.step()`` advances the model by one step with ``Case.in
   charge, whose shock errors it gives as RK4 does (benchmarks/integrator.txt).
 
 After the full step: axis reflections (counted), particle shifting (docs/method.md §5), sponge
-relaxation (§6), and the blow-up check.
+relaxation (solver/sponge.py, docs/method.md §7), and the blow-up check.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from solver import farfield, ghosts, gradients, kernel, motion, neighbours, probes, quiet, rates, vas
+from solver import farfield, ghosts, gradients, kernel, motion, neighbours, quiet, rates, sponge, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, docs/method.md §5)
@@ -81,7 +81,7 @@ class Stepper:
         self.cfl = case.time.cfl
         self.integrator = case.integrator()
         self.phase = np.zeros(model.parts.n, np.int64)
-        self.sponge_walls = np.array([w in model.sponge["walls"] for w in ("outer", "bottom", "top")])
+        self.sponge = sponge.Layers(model)
         self.dt_first = model.info.get("dt_first", math.nan)
         self.last_stage: Stage | None = None
         self.n_l_fallback = 0
@@ -186,12 +186,8 @@ class Stepper:
         m.counters["n_axis_reflections"] += int(motion.reflect(y, m.z_mirror))
         P.y = y
         self._shift(y)
-        sp = m.sponge
-        if sp["width"] > 0.0 and sp["walls"]:
-            amp, z_c = self._far_field(m.t + dt)
-            motion.sponge(y, P.mat, m.mat_kind, m.mat_par, dt, m.box[0], m.box[1], m.box[2], sp["width"],
-                          self.sponge_walls, sp["sigma_max"], m.p_ref, m.case.water.rho0, m.gravity, sp["velocity"],
-                          amp, z_c)
+        if self.sponge.active:
+            self.sponge.apply(y, m.t + dt, dt)
         self.adapt()  # split/merge of gas particles after the full step (docs/method.md §9)
         if self.records:  # the volumes as the bubble histories see them (after split/merge)
             rows = farfield.record(m, m.t + dt)
@@ -201,34 +197,6 @@ class Stepper:
         m.step += 1
         self._check_state()
         return dt
-
-    def _far_field(self, t: float) -> tuple[float, float]:
-        """(A, z_c) of the far-field sponge target p_inf(z) + A / |x - x_c| (cases.schema.Domain.
-        sponge_far_field; motion.sponge): farfield.sponge_amplitude of the total gas volume history
-        (P-12; all bubbles, both halves with a mirror plane), at the retarded time t - r_e / c with
-        r_e the distance from x_c = (0, z_c) to the nearest point of the sponges' inner edges and
-        z_c the gas's centroid (probes.bubble_rows: the symmetry plane where there is one). (0, 0)
-        without the option. ``t``: the time of the model's particle state."""
-        m = self.model
-        if not m.sponge["far_field"]:
-            return 0.0, 0.0
-        rows = probes.bubble_rows(m.parts, len(m.bubble_names), m.info["symmetry_factor"], m.z_mirror)
-        z_c = float(np.nan_to_num(rows["centroid_z"][-1]))
-        return farfield.sponge_amplitude(m, t - self._edge_distance(z_c) / m.sponge["c"]), z_c
-
-    def _edge_distance(self, z_c: float) -> float:
-        """Distance from (0, z_c) to the nearest point of the sponges' inner edges."""
-        m = self.model
-        w = m.sponge["width"]
-        r_max, z_min, z_max = m.box
-        d = []
-        if self.sponge_walls[0]:
-            d.append(r_max - w)
-        if self.sponge_walls[1]:
-            d.append(z_c - (z_min + w))
-        if self.sponge_walls[2]:
-            d.append(z_max - w - z_c)
-        return max(min(d), 0.0)
 
     def _rk4(self, y0, k1, dt):
         """Classical RK4: y1 = y0 + dt/6 (k1 + 2 k2 + 2 k3 + k4)."""

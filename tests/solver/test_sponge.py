@@ -84,18 +84,18 @@ def test_far_field_sponge_needs_a_pressure_release_sponge():
 
 
 def test_sponge_relaxes_to_the_far_field_target(water_model):
-    """With an amplitude A the sponge's ambient state is p_inf + A / |x - x_c| (motion.sponge):
+    """With an amplitude A the sponge's ambient state is p_inf + A / |x - x_c| (sponge.relax):
     after a relaxation much longer than 1/sigma every water particle deep in the layer has that
     pressure, and the particles outside the layer are untouched."""
-    from solver import eos, motion
+    from solver import eos, sponge
 
     model = water_model({**BOX_SPONGE, "domain.sponge_velocity": False})
     P, sp = model.parts, model.sponge
     y = P.y.copy()
     amp, z_c = -1.0e3, 0.02  # Pa m, m
-    walls = np.array([w in sp["walls"] for w in ("outer", "bottom", "top")])
-    motion.sponge(y, P.mat, model.mat_kind, model.mat_par, 1.0e3 / sp["sigma_max"], *model.box, sp["width"],
-                  walls, sp["sigma_max"], model.p_ref, model.case.water.rho0, model.gravity, False, amp, z_c)
+    walls = sponge.Layers(model).walls
+    sponge.relax(y, P.mat, model.mat_kind, model.mat_par, 1.0e3 / sp["sigma_max"], *model.box, sp["width"],
+                 walls, sp["sigma_max"], model.p_ref, model.case.water.rho0, model.gravity, False, amp, z_c)
     kind, par = model.mat_kind[0], model.mat_par[0]
     p = np.array([eos.pressure(kind, par, rho, 0.0) for rho in y[4]])
     deep = P.r > model.box[0] - 0.5 * sp["width"]
