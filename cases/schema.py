@@ -97,6 +97,8 @@ class Domain(_Strict):
 BOX_FIELDS = {"r_max", "z_min", "z_max", "walls", "sponge", "sponge_velocity", "sponge_far_field"}
 
 
+# saturated vapour pressure of water at 20 C, Pa (IAPWS-95 tables: 2.339 kPa): where water cavitates
+WATER_VAPOUR_PRESSURE = 2339.0
 SPH_MAX_PER_RADIUS = 200.0  # a 2-D lattice beyond this is out of reach of any machine this runs on
 
 
@@ -203,6 +205,11 @@ class Water(_Strict):
     tait_c0: float | None = Field(
         None, ge=1.0, le=5000.0, description="artificial sound speed of Tait water, m/s (default: rule in solver.eos)"
     )
+    cavitation_pressure: float | None = Field(
+        WATER_VAPOUR_PRESSURE, ge=-1.0e9, le=1.0e7,
+        description="pressure at which water cavitates, Pa: the equation of state's pressure is cut off there "
+                    "(one-fluid cavitation model; default the vapour pressure at 20 C); null keeps the equation "
+                    "of state's tension (docs/method.md §8)")
 
 
 class Charge(_Strict):
@@ -408,6 +415,10 @@ class Case(_Strict):
             raise ValueError("give at least one entry in charges or bubbles")
         if self.charges and self.bubbles:
             raise ValueError("charges (shock stage) and bubbles (bubble stage) cannot be mixed in one case")
+        p_cav = self.water.cavitation_pressure
+        if p_cav is not None and p_cav >= self.environment.p_atm:
+            raise ValueError(f"water.cavitation_pressure: {p_cav:g} Pa must lie below environment.p_atm "
+                             f"({self.environment.p_atm:g} Pa), or the water at rest would cavitate; null turns it off")
         self._target()
         names = [g.name for g in self.gauges]
         if len(set(names)) != len(names):

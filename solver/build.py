@@ -76,6 +76,8 @@ def materials(case, p_ref: float) -> tuple[np.ndarray, np.ndarray, dict]:
         index = {"water": add(eos.MIE_GRUNEISEN, par)}
     else:
         index = {"water": add(eos.TAIT, [case.water.rho0, tait_sound_speed(case), eos.TAIT_GAMMA, p_ref])}
+    p_cav = case.water.cavitation_pressure
+    pars[index["water"]][eos.CAVITATION] = -np.inf if p_cav is None else p_cav
     if case.charges:
         index["jwl"] = add(eos.JWL, eos.TNT_JWL)
     index["bubbles"] = [add(eos.POLYTROPIC, [b.density, b.pressure, b.gamma]) for b in case.bubbles]

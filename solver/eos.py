@@ -6,7 +6,7 @@ so one kernel serves water, detonation products and bubble gas alike.
 
 Parameter layouts (index: meaning):
 
-* ``MIE_GRUNEISEN`` (P-4, P-5): 0 rho0, 1 C, 2 S1, 3 S2, 4 S3, 5 gamma0, 6 a.
+* ``MIE_GRUNEISEN`` (P-4, P-5): 0 rho0, 1 C, 2 S1, 3 S2, 4 S3, 5 gamma0, 6 a, 7 p_cav.
   Constants: rho0 = 1000, C = 1480 m/s, S1 = 2.56, S2 = -1.986, S3 = 0.2268, gamma0 = 0.4934,
   a = 0 -- the water set used with LS-DYNA's *EOS_GRUNEISEN (Steinberg's water, sign of S2 as
   LS-DYNA writes it; docs/method.md §8 warns that S2 = +1.986 makes the denominator vanish near
@@ -15,7 +15,10 @@ Parameter layouts (index: meaning):
   10-15 % that docs/references.md allows ("Water shock Hugoniot").
 * ``JWL`` (P-6): 0 rho0, 1 A, 2 B, 3 R1, 4 R2, 5 omega. TNT: 1630, 371.2e9, 3.231e9, 4.15, 0.95,
   0.30 (docs/method.md §8; Dobratz & Crawford, LLNL Explosives Handbook).
-* ``TAIT`` (P-7): 0 rho0, 1 c0 (artificial sound speed), 2 gamma (7.15), 3 p_b (background).
+* ``TAIT`` (P-7): 0 rho0, 1 c0 (artificial sound speed), 2 gamma (7.15), 3 p_b (background),
+  7 p_cav.
+* Water (both laws) cavitates at p_cav (``CAVITATION``, slot 7): its pressure is max(p_EOS, p_cav),
+  the one-fluid cut-off model (docs/method.md §8); -inf keeps the law's tension.
 * ``POLYTROPIC`` (P-8): 0 rho_g0, 1 p_g0, 2 gamma (1.25).
 
 The Grueneisen term is written with E = rho0 e (energy per unit reference volume): the paper's
@@ -32,8 +35,9 @@ from numba import njit
 MIE_GRUNEISEN, JWL, TAIT, POLYTROPIC = 0, 1, 2, 3
 LIQUID, BUBBLE_GAS, PRODUCTS = 0, 1, 2  # phase flags (solver/rates.py: phases differ in their grad p)
 NPAR = 8
+CAVITATION = 7  # the slot of p_cav in a water parameter vector
 
-WATER_MG = np.array([1000.0, 1480.0, 2.56, -1.986, 0.2268, 0.4934, 0.0, 0.0])
+WATER_MG = np.array([1000.0, 1480.0, 2.56, -1.986, 0.2268, 0.4934, 0.0, -np.inf])
 TNT_JWL = np.array([1630.0, 371.2e9, 3.231e9, 4.15, 0.95, 0.30, 0.0, 0.0])
 TNT_E0 = 4.29e6  # J/kg, detonation energy per unit mass (E0 = 7.0 GJ/m^3 at 1630 kg/m^3)
 TAIT_GAMMA = 7.15
@@ -61,7 +65,8 @@ def phase_of(kind: int) -> int:
 
 @njit(cache=True)
 def pressure(kind, par, rho, e):
-    """p(rho, e) of P-4/P-5 (Mie-Grueneisen), P-6 (JWL), P-7 (Tait), P-8 (polytropic)."""
+    """p(rho, e) of P-4/P-5 (Mie-Grueneisen), P-6 (JWL), P-7 (Tait), P-8 (polytropic); water's
+    cut off at p_cav (module docstring)."""
     if kind == MIE_GRUNEISEN:
         rho0, c, s1, s2, s3, g0, a = par[0], par[1], par[2], par[3], par[4], par[5], par[6]
         mu = rho / rho0 - 1.0
@@ -70,7 +75,7 @@ def pressure(kind, par, rho, e):
             num = rho0 * c * c * mu * (1.0 + (1.0 - 0.5 * g0) * mu - 0.5 * a * mu * mu)
             den = 1.0 - (s1 - 1.0) * mu - s2 * mu * mu / (mu + 1.0) - s3 * mu**3 / (mu + 1.0) ** 2
             return num / (den * den) + energy
-        return rho0 * c * c * mu + energy
+        return max(rho0 * c * c * mu + energy, par[CAVITATION])
     if kind == JWL:
         rho0, a_, b_, r1, r2, w = par[0], par[1], par[2], par[3], par[4], par[5]
         eta = rho / rho0
@@ -81,7 +86,7 @@ def pressure(kind, par, rho, e):
         )
     if kind == TAIT:
         rho0, c0, g, pb = par[0], par[1], par[2], par[3]
-        return c0 * c0 * rho0 / g * ((rho / rho0) ** g - 1.0) + pb
+        return max(c0 * c0 * rho0 / g * ((rho / rho0) ** g - 1.0) + pb, par[CAVITATION])
     # POLYTROPIC
     return par[1] * (rho / par[0]) ** par[2]
 

@@ -8,6 +8,7 @@ from solver import eos
 
 def _par(values):
     par = np.zeros(eos.NPAR)
+    par[eos.CAVITATION] = -np.inf  # the law's own tension (water cavitates only where a case says)
     par[: len(values)] = values
     return par
 
@@ -61,3 +62,32 @@ def test_jwl_initial_state_and_sound_speed():
     assert abs(p - 8.38e9) < 0.02e9
     c = eos.sound_speed(eos.MIE_GRUNEISEN, eos.WATER_MG, 1000.0, 0.0)
     assert abs(c - 1480.0) < 1.0
+
+
+@pytest.mark.parametrize("name", ["mie-gruneisen", "tait"])
+def test_water_cavitates_at_its_cut_off(name):
+    """Water's pressure with a cavitation pressure p_cav is max(p_EOS, p_cav): the law's own value
+    wherever it gives more, p_cav wherever the law would put the water in deeper tension
+    (docs/method.md §8)."""
+    import cases
+    from solver.build import materials
+
+    kind, par, rhos, energies = MATERIALS[name]
+    rhos = np.linspace(0.2 * par[0], 1.2 * par[0], 101)
+    law = np.array([eos.pressure(kind, par, rho, 0.0) for rho in rhos])
+    assert law.min() < -1.0e5  # the range reaches into the law's tension
+    cut = par.copy()
+    cut[eos.CAVITATION] = 2339.0
+    np.testing.assert_array_equal([eos.pressure(kind, cut, rho, 0.0) for rho in rhos], np.maximum(law, 2339.0))
+    # a case's water.cavitation_pressure reaches the water's parameters; null keeps the tension
+    case = {"mie-gruneisen": "shock-tnt-8.3kg", "tait": "bubble-single"}[name]
+    assert materials(cases.load(case), 1.0e5)[1][0][eos.CAVITATION] == 2339.0
+    none = materials(cases.load(case, {"water.cavitation_pressure": None}), 1.0e5)[1][0]
+    assert none[eos.CAVITATION] == -np.inf
+
+
+def test_a_cavitation_pressure_above_the_atmosphere_is_refused():
+    import cases
+
+    with pytest.raises(cases.CaseError, match="water.cavitation_pressure"):
+        cases.load("bubble-single", {"environment.p_atm": 1000.0})
