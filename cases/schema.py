@@ -97,8 +97,6 @@ class Domain(_Strict):
 BOX_FIELDS = {"r_max", "z_min", "z_max", "walls", "sponge", "sponge_velocity", "sponge_far_field"}
 
 
-# saturated vapour pressure of water at 20 C, Pa (IAPWS-95 tables: 2.339 kPa): where water cavitates
-WATER_VAPOUR_PRESSURE = 2339.0
 SPH_MAX_PER_RADIUS = 200.0  # a 2-D lattice beyond this is out of reach of any machine this runs on
 
 
@@ -206,10 +204,10 @@ class Water(_Strict):
         None, ge=1.0, le=5000.0, description="artificial sound speed of Tait water, m/s (default: rule in solver.eos)"
     )
     cavitation_pressure: float | None = Field(
-        WATER_VAPOUR_PRESSURE, ge=-1.0e9, le=1.0e7,
+        None, ge=-1.0e9, le=1.0e7,
         description="pressure at which water cavitates, Pa: the equation of state's pressure is cut off there "
-                    "(one-fluid cavitation model; default the vapour pressure at 20 C); null keeps the equation "
-                    "of state's tension (docs/method.md §8)")
+                    "(one-fluid cavitation model; 2339 Pa is the vapour pressure at 20 C); null (default) keeps the "
+                    "equation of state's tension (docs/method.md §8)")
 
 
 class Charge(_Strict):

@@ -79,15 +79,15 @@ def test_water_cavitates_at_its_cut_off(name):
     cut = par.copy()
     cut[eos.CAVITATION] = 2339.0
     np.testing.assert_array_equal([eos.pressure(kind, cut, rho, 0.0) for rho in rhos], np.maximum(law, 2339.0))
-    # a case's water.cavitation_pressure reaches the water's parameters; null keeps the tension
+    # a case's water.cavitation_pressure reaches the water's parameters; without it the law's tension
     case = {"mie-gruneisen": "shock-tnt-8.3kg", "tait": "bubble-single"}[name]
-    assert materials(cases.load(case), 1.0e5)[1][0][eos.CAVITATION] == 2339.0
-    none = materials(cases.load(case, {"water.cavitation_pressure": None}), 1.0e5)[1][0]
-    assert none[eos.CAVITATION] == -np.inf
+    set_ = materials(cases.load(case, {"water.cavitation_pressure": 2339.0}), 1.0e5)[1][0]
+    assert set_[eos.CAVITATION] == 2339.0
+    assert materials(cases.load(case), 1.0e5)[1][0][eos.CAVITATION] == -np.inf
 
 
 def test_a_cavitation_pressure_above_the_atmosphere_is_refused():
     import cases
 
     with pytest.raises(cases.CaseError, match="water.cavitation_pressure"):
-        cases.load("bubble-single", {"environment.p_atm": 1000.0})
+        cases.load("bubble-single", {"water.cavitation_pressure": 2339.0, "environment.p_atm": 1000.0})
