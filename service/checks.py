@@ -49,14 +49,20 @@ def rows(case) -> dict[str, tuple[float, int]]:
     from solver.sink import TIME_RTOL  # (only ``assess`` calls this, where the solver is imported)
 
     out, t_end = {}, case.time.t_end
-    samples = math.floor(t_end / case.output.gauge_dt * (1 + TIME_RTOL)) + 1.0
+    samples = _count(t_end / case.output.gauge_dt * (1 + TIME_RTOL))
     bodies = len(case.bubbles) + len(case.charges)
     diagnostics_dt = case.output.diagnostics_dt or 10.0 * case.output.gauge_dt
     out["gauges"] = (samples, len(case.gauges))
     out["bubbles"] = (0.0 if case.model == "empirical" else samples, VARIABLES["bubbles"] * (bodies + 1))
-    out["diagnostics"] = (0.0 if case.model in ("empirical", "ode") else math.floor(t_end / diagnostics_dt) + 1.0,
+    out["diagnostics"] = (0.0 if case.model in ("empirical", "ode") else _count(t_end / diagnostics_dt),
                           VARIABLES["diagnostics"])
     return out
+
+
+def _count(intervals: float) -> float:
+    """Samples of a series of ``intervals`` intervals, floor + 1, as a float: infinite for an
+    interval so short that the quotient overflowed (a 1e-320 s sampling interval)."""
+    return math.floor(intervals) + 1.0 if math.isfinite(intervals) else math.inf
 
 
 def bodies(case) -> list[tuple[str, float, float]]:
@@ -178,7 +184,7 @@ def assess(case_json: dict, max_particles: int) -> dict:
 
     case, selection = resolve(cases.load_dict(case_json))
     groups = rows(case)
-    values = sum(n * columns for n, columns in groups.values())
+    values = float(min(sum(n * columns for n, columns in groups.values() if columns), 10**300))
     estimate = {"n_particles": 0, "memory_bytes": values * BYTES_PER_VALUE, "values": values,
                 "snapshots": len(case.output.snapshot_times), "steps": None, "particle_steps_per_s": None,
                 "wall_s": groups["gauges"][0] * TIER_ROW_S, "error": accuracy.band(case)}
@@ -221,8 +227,8 @@ def refusals(estimate: dict, limits: Limits) -> list[tuple[tuple[str, ...], str]
     """Why a case of this ``estimate`` is larger than ``limits`` allow: (fields, message) pairs,
     ``fields`` the case fields that set that size, the likeliest to change first."""
     out = []
-    rows = ("output.gauge_dt", "time.t_end")
-    size = ("resolution", "domain") if estimate["n_particles"] else rows
+    rows = ("output.gauge_dt", "time.t_end", "output.diagnostics_dt")
+    size = ("resolution", "domain") if estimate["n_particles"] else rows[:2]
 
     def over(value, limit, fields, what, unit, remedy):
         if value is not None and value > limit:
