@@ -156,13 +156,15 @@ def test_single_bubble_cycle_meets_the_far_field_goals():
 
 @pytest.mark.slow
 def test_pair_runs_through_contact_and_the_first_collapse():
-    """bubble-pair-g1.66 as the library ships it (dx 1 mm, far-field sphere): the water sheet
-    between the bubbles thins to contact in the collapse (benchmarks/bubble_pair.txt, finding (b)),
-    where its particles, carried out from the axis, shrink to a fraction of dx^2 (the interface
-    distance's h floor, docs/method.md §3). The run goes through it to a recorded rebound of the
-    pair's total volume, rows finite, mass to round-off. No accuracy bound: the coupled ODE of two
-    spherical bubbles is no converged reference for a pair that merges (slow)."""
-    case = cases.load("bubble-pair-g1.66", {"time.t_end": 3.6e-3, "output.gauge_dt": 5e-6})
+    """bubble-pair-g1.66 as the library ships it (dx 1 mm, far-field sphere, cavitating water, to
+    its t_end of 4 ms): the water sheet between the bubbles thins to contact in the collapse
+    (benchmarks/bubble_pair.txt, finding (b)), where its particles, carried out from the axis,
+    shrink to a fraction of dx^2 (the interface distance's h floor, docs/method.md §3), and the
+    merged pair rebounds through water that would tear without the cavitation cut-off (§8: it blew
+    up at 3.5 ms without it). The run goes through it past a recorded rebound of the pair's total
+    volume, rows finite, mass to round-off. No accuracy bound: the coupled ODE of two spherical
+    bubbles is no converged reference for a pair that merges (slow)."""
+    case = cases.load("bubble-pair-g1.66", {"output.gauge_dt": 5e-6})
     model = build(case)
     mass0 = model.parts.m.sum()
     sink = MemorySink()
