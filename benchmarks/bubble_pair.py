@@ -2,7 +2,7 @@
 the five findings, checked one by one.
 
 Usage:
-    .venv/bin/python benchmarks/bubble_pair.py [run|report] [--dx 1.0e-3] [--t-end 4.0e-3]
+    .venv/bin/python benchmarks/bubble_pair.py [run|report] [--dx DX] [--t-end 4.0e-3]
         [--wall-budget 7200] [--snap-dt 1.0e-5] [--sphere 4] [--case g1.66 --case g3.01]
         [--set key.path=value ...] [--out benchmarks]
 
@@ -148,7 +148,7 @@ class PairSink(MemorySink):
 # --- one run ----------------------------------------------------------------------------------
 
 def run(key: str, dx: float, t_end: float | None, wall_budget: float, snap_dt: float, sphere: float, sets: dict) -> dict:
-    over = {"resolution.dx": dx, **sets}
+    over = ({} if dx is None else {"resolution.dx": dx}) | sets
     if t_end is not None:
         over["time.t_end"] = t_end
     case = cases.load(CASES[key], over)
@@ -460,7 +460,7 @@ def report(res: dict, out: Path) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", nargs="?", default="run", choices=("run", "report"))
-    ap.add_argument("--dx", type=float, default=1.0e-3, help="particle spacing, m")
+    ap.add_argument("--dx", type=float, default=None, help="particle spacing, m (default: the case's)")
     ap.add_argument("--t-end", type=float, default=None, help="end time, s (default: the case's)")
     ap.add_argument("--wall-budget", type=float, default=7200.0, help="wall seconds per run")
     ap.add_argument("--snap-dt", type=float, default=1.0e-5, help="interval of the measured snapshots, s")

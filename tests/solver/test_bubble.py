@@ -156,7 +156,7 @@ def test_single_bubble_cycle_meets_the_far_field_goals():
 
 @pytest.mark.slow
 def test_pair_runs_through_contact_and_the_first_collapse():
-    """bubble-pair-g1.66 as the library ships it (dx 1 mm, far-field sphere, cavitating water, to
+    """bubble-pair-g1.66 as the library ships it (dx 0.98 mm, far-field sphere, cavitating water, to
     its t_end of 4 ms): the water sheet between the bubbles thins to contact in the collapse
     (benchmarks/bubble_pair.txt, finding (b)), where its particles, carried out from the axis,
     shrink to a fraction of dx^2 (the interface distance's h floor, docs/method.md §3), and the
