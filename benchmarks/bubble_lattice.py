@@ -17,7 +17,7 @@ from scipy.optimize import brentq
 
 import cases
 import provenance
-from service.checks import fitting_spacing
+from service.checks import BUBBLE_RADIUS_WARN, fitting_spacing
 from solver import probes
 from solver.build import bubble_volume_ratios
 from solver.tiers import scene_of
@@ -40,8 +40,12 @@ def main() -> None:
         case = cases.load(name)
         cells = "  ".join(f"{dx * 1e3:g} mm {bubble_volume_ratios(case, dx)[0]:.3f} "
                           f"({100 * (bubble_volume_ratios(case, dx)[0] ** (1 / 3) - 1):+.1f} %)" for dx in SPACINGS)
-        fit = fitting_spacing(case, case.resolution.dx)
-        print(f"  {name:<18} {cells}; library dx {case.resolution.dx * 1e3:g} mm, fitting {fit and fit * 1e3:.4g} mm")
+        dx = case.resolution.dx
+        own = [v ** (1 / 3) - 1 for v in bubble_volume_ratios(case, dx)]
+        fit = fitting_spacing(case, dx)  # (the coarsest below dx)
+        print(f"  {name:<18} {cells}; library dx {dx * 1e3:g} mm ("
+              + ", ".join(f"{100 * d:+.1f} %" for d in own) + ")"
+              + ("" if max(map(abs, own)) <= BUBBLE_RADIUS_WARN else f", fitting {fit and fit * 1e3:.4g} mm"))
     case = cases.load("bubble-single", {"environment.gravity": False, "model": "ode"})
     base = dataclasses.replace(scene_of(case), c=1480.0)
     times = np.arange(0.0, 4.0e-3, 1.0e-6)

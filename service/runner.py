@@ -108,20 +108,20 @@ class ResultsWriter(store.RunWriter):
         super().__init__(run_dir)
         self.warnings, self.selection = warnings, selection
         self.cancelled = False
-        self.ended = False
+        self._ended = False
         self._guard = threading.RLock()
 
     def start(self, layout: dict[str, Any]) -> None:
         attrs = layout.get("attrs") or {}
         attrs = attrs | {"warnings": [*attrs.get("warnings", []), *self.warnings]}
         with self._guard:
-            if not self.ended:
+            if not self._ended:
                 super().start(layout | {"attrs": attrs | ({"selection": self.selection} if self.selection else {})})
 
     def _write(name):  # noqa: N805  (a method factory of this class body)
         def method(self, *args, **kwargs):
             with self._guard:
-                if not self.ended:
+                if not self._ended:
                     getattr(store.RunWriter, name)(self, *args, **kwargs)
         method.__name__ = name
         return method
@@ -132,13 +132,13 @@ class ResultsWriter(store.RunWriter):
 
     def finish(self, status: str, message: str | None = None, wall_time: float = 0.0) -> None:
         with self._guard:
-            if self.ended:
+            if self._ended:
                 return
             if self.cancelled:
                 status, message = "dismissed", "cancelled on request"
             if self._root is not None:  # started
                 super().finish(status, message, wall_time)
-            self.ended = True
+            self._ended = True
 
     def dismiss(self) -> None:
         """End the results as dismissed now (see the class docstring)."""

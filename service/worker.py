@@ -13,7 +13,7 @@ is interrupted in the worker's main thread: the lease sends it ``SIGUSR1``, whos
 (llvmlite's object cache calls back into Python while Numba compiles) has its exception dropped by
 the interpreter, which reports it to ``sys.unraisablehook``: the lease's hook then re-arms the
 handler and the lease thread signals again at its next poll, until one raise gets through. A
-signal cannot interrupt C++ code (LLVM optimising or emitting a kernel holds the main thread for
+signal cannot interrupt C++ code (LLVM optimising or emitting a kernel can hold the main thread for
 seconds on a busy machine): when no raise has got through ``GRACE_S`` after the cancel was seen,
 the lease thread ends the run itself -- the results are closed as dismissed (``runner.
 ResultsWriter.dismiss``, after which the main thread's writes are dropped) and the job is recorded

@@ -161,7 +161,7 @@ def test_pair_runs_through_contact_and_the_first_collapse():
     (benchmarks/bubble_pair.txt, finding (b)), where its particles, carried out from the axis,
     shrink to a fraction of dx^2 (the interface distance's h floor, docs/method.md §3), and the
     merged pair rebounds through water that would tear without the cavitation cut-off (§8: it blew
-    up at 3.5 ms without it). The run goes through it past a recorded rebound of the pair's total
+    up without it). The run goes through it past a recorded rebound of the pair's total
     volume, rows finite, mass to round-off. No accuracy bound: the coupled ODE of two spherical
     bubbles is no converged reference for a pair that merges (slow)."""
     case = cases.load("bubble-pair-g1.66", {"output.gauge_dt": 5e-6})
