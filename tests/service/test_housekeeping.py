@@ -8,7 +8,7 @@ from datetime import datetime
 
 import pytest
 
-from tests.servers import QUICK, Server, wait_for
+from tests.servers import QUICK, SPH, Server, wait_for
 
 RETENTION_S = 4.0
 TTL_S = 1.0
@@ -31,11 +31,18 @@ def test_delete_queued_and_finished_runs(shared_server):
     assert api.delete(f"/runs/{job['id']}").status_code == 204
     assert api.get(f"/runs/{job['id']}").status_code == 404 and not folder.exists()
     assert api.delete(f"/runs/{job['id']}").status_code == 404
-    # a queued one goes at once, with its idempotency key: the key then makes a new run
+    # a queued one goes at once, with its idempotency key: the key then makes a new run. Both
+    # workers are held by SPH runs meanwhile, so that it is still queued when it is deleted (an
+    # idle worker claims a job within a fraction of a second: it was once running by then)
+    busy = [api.post("/runs", json=SPH).json()["id"] for _ in range(2)]
+    wait_for(lambda: all(api.get(f"/runs/{b}").json()["status"] == "running" for b in busy),
+             timeout=60, what="the workers never took the SPH runs")
     key = {"Idempotency-Key": uuid.uuid4().hex}
     big = {"case": "shock-tnt-8.3kg", "set": {"model": "empirical", "time.t_end": 5e-4}}
     first = api.post("/runs", json=big, headers=key).json()
     assert api.delete(f"/runs/{first['id']}").status_code == 204
+    for b in busy:
+        api.post(f"/runs/{b}/cancel")
     again = api.post("/runs", json=big, headers=key)
     assert again.status_code == 201 and again.json()["id"] != first["id"] and "idempotent-replayed" not in again.headers
     assert shared_server.wait(again.json()["id"])["status"] == "successful"
