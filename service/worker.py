@@ -9,15 +9,18 @@ A cancel acts within a second in every phase. The lease thread reads the job's c
 every ``POLL_S``; a running solver sees it at its next chunk of steps (``runner`` phases: about
 half a second), and a job in a phase that does not poll (building the model, compiling kernels)
 is interrupted in the worker's main thread: the lease sends it ``SIGUSR1``, whose handler raises
-``runner.CancelRequested`` while such a phase lasts. A handler that runs inside a callback from C
-(llvmlite's object cache calls back into Python while Numba compiles) has its exception dropped by
-the interpreter, which reports it to ``sys.unraisablehook``: the lease's hook then re-arms the
-handler and the lease thread signals again at its next poll, until one raise gets through. A
-signal cannot interrupt C++ code (LLVM optimising or emitting a kernel can hold the main thread for
-seconds on a busy machine): when no raise has got through ``GRACE_S`` after the cancel was seen,
-the lease thread ends the run itself -- the results are closed as dismissed (``runner.
+``runner.CancelRequested`` while such a phase lasts. A raise can be lost: one inside a callback
+from C (llvmlite's object cache calls back into Python while Numba compiles) is dropped by the
+interpreter and reported to ``sys.unraisablehook``, whose lease hook re-arms the handler; one that
+C code clears without a report leaves the main thread in the phase, and the lease re-arms the
+handler when the phase outlasts the raise by ``GRACE_S``. The lease thread signals again at each
+poll until a raise gets through. A signal cannot interrupt C++ code either (LLVM optimising or
+emitting a kernel can hold the main thread for seconds on a busy machine). So the lease thread
+does not wait on the main thread: when the run is still in such a phase ``GRACE_S`` after the
+cancel was seen, it ends the run itself -- the results are closed as dismissed (``runner.
 ResultsWriter.dismiss``, after which the main thread's writes are dropped) and the job is recorded
-as dismissed -- and the main thread unwinds when the compiler returns to Python.
+as dismissed (retried at the next poll if the table was busy) -- and the main thread unwinds when
+a raise gets through or its phase polls.
 """
 
 from __future__ import annotations
@@ -80,6 +83,7 @@ class Lease:
         self.writer = None  # the run's runner.ResultsWriter, once the runner attaches it
         self._interruptible = False
         self._cancel_seen: float | None = None
+        self._raised = 0.0  # when the last CancelRequested was raised
         self._shown: str | None = None  # the phase shown in the progress info until the first chunk
         self._eta = Eta()
         self._pending: dict | None = None
@@ -101,28 +105,38 @@ class Lease:
         elif answer:
             self.cancel = True
             if self._signal():
-                self._cancel_seen = self._cancel_seen or time.monotonic()
-                if time.monotonic() - self._cancel_seen >= GRACE_S and not self.ended:
+                now = time.monotonic()
+                self._cancel_seen = self._cancel_seen or now
+                if now - self._cancel_seen >= GRACE_S and not self.ended:
                     self._end()
 
     def _signal(self) -> bool:
-        """SIGUSR1 to the main thread while it is in a phase that a cancel interrupts and no raise
-        got through (again, after a dropped one); whether it was sent."""
-        if self._main and self._interruptible and not self.interrupted:
+        """While the main thread is in a phase that a cancel interrupts: SIGUSR1 to it unless a
+        raise is on its way (re-armed when the phase outlasts the last raise by ``GRACE_S``: the
+        raise was lost); whether it is in such a phase."""
+        if not (self._main and self._interruptible):
+            return False
+        if self.interrupted and time.monotonic() - self._raised >= GRACE_S:
+            log.info("job %s: the cancel's raise was lost; raising again", self.job_id)
+            self.interrupted = False
+        if not self.interrupted:
             signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
-            return True
-        return False
+        return True
 
     def _end(self) -> None:
         """End the cancelled run from the lease thread (module docstring)."""
-        self.ended = True
         if self.writer is not None:
             self.writer.dismiss()
         try:
             self.table.finish(self.job_id, self.owner, "dismissed", "cancelled on request",
                               warnings=None if self.writer is None else results_warnings(self.writer.run_dir))
-        except sqlite3.Error as exc:  # the lease, no longer renewed, expires: the next claim dismisses it
+        except sqlite3.Error as exc:  # tried again at the next poll
             log.warning("job %s: recording its cancel failed: %s", self.job_id, exc)
+            return
+        self.ended = True
+        if self.writer is not None:  # (idempotent; and a writer attached meanwhile)
+            self.writer.dismiss()
+        log.info("job %s: cancelled; ended by its lease while the main thread is %s", self.job_id, self._shown)
 
     def _write(self) -> None:
         """One heartbeat. A failed one (the table busy or unreachable) is logged and the next
@@ -155,7 +169,7 @@ class Lease:
     # --- the main thread ----------------------------------------------------------------------
 
     def _interrupt(self) -> None:
-        self.interrupted = True
+        self.interrupted, self._raised = True, time.monotonic()
         if self.writer is not None:
             self.writer.cancelled = True
         raise CancelRequested(f"run {self.job_id} cancelled")

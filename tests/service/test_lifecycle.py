@@ -119,10 +119,16 @@ def _phase(api, run_id):
     return job["status"] == "running" and job["progress"]["info"].get("phase")
 
 
-def _cancel_timed(api, run_id) -> float:
+def _cancel_timed(server, run_id) -> float:
+    """Seconds from a cancel to the run recorded as dismissed (a failure shows the server's log,
+    where the worker says how it handled the cancel)."""
+    api = server.client
     start = time.monotonic()
     assert api.post(f"/runs/{run_id}/cancel").status_code == 202
-    wait_for(lambda: api.get(f"/runs/{run_id}").json()["status"] == "dismissed", timeout=10, what="not dismissed")
+    try:
+        wait_for(lambda: api.get(f"/runs/{run_id}").json()["status"] == "dismissed", timeout=10)
+    except TimeoutError:
+        raise TimeoutError(f"not dismissed within 10 s; the server's log:\n{server.logs()[-6000:]}") from None
     return time.monotonic() - start
 
 
@@ -147,18 +153,18 @@ def test_cancel_in_each_phase_then_kill_the_server(tmp_path):
         big = api.post("/runs", json={"case": "shock-tnt-8.3kg", "set": {"resolution.particles_per_radius": 20}},
                        timeout=120).json()["id"]
         wait_for(lambda: _phase(api, big) == BUILDING, timeout=60, what="never seen building")
-        in_build = _cancel_timed(api, big)
+        in_build = _cancel_timed(server, big)
         rows = store.open_run(server.data / "runs" / big).gauges.sizes["time"] if (
             server.data / "runs" / big / store.RESULTS).exists() else 0
         assert rows == 0  # it never stepped
 
         small = api.post("/runs", json=SPH).json()["id"]
         wait_for(lambda: _phase(api, small) == COMPILING, timeout=60, what="never seen compiling")
-        in_compile = _cancel_timed(api, small)
+        in_compile = _cancel_timed(server, small)
         run = store.open_run(server.data / "runs" / small)
         assert run.attrs["status"] == "dismissed" and run.gauges.sizes["time"] <= 1
         print(f"cancel acted in {in_build:.2f} s while building, {in_compile:.2f} s while compiling")
-        assert in_build < 1.0 and in_compile < 1.0
+        assert in_build < 1.0 and in_compile < 1.0, server.logs()[-6000:]
 
         busy = api.post("/runs", json=SPH).json()["id"]
         wait_for(lambda: _phase(api, busy) == COMPILING, timeout=60, what="never seen compiling")

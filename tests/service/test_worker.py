@@ -1,7 +1,7 @@
 """How a worker ends a job: the solver's verdict fails it at once, an infrastructure failure
 queues it again, and a cancel in a phase that does not poll acts even when its first raise is
-dropped inside a callback from C, or when the main thread is in C code that no signal handler
-interrupts."""
+dropped inside a callback from C or cleared silently, or when the main thread is in C code that
+no signal handler interrupts."""
 
 import ctypes
 import ctypes.util
@@ -95,10 +95,23 @@ def _c_code_for(seconds: float):
     return lambda: hashlib.pbkdf2_hmac("sha256", b"key", b"salt", n)
 
 
-def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_path):
-    """The main thread is in C for 3 s after the cancel: within a second the lease thread has
-    closed the results as dismissed and recorded the job so; the main thread raises
-    CancelRequested as soon as it is back, and what its unwinding hands the writer is dropped."""
+def _watch(table, job_id, run_dir, start, seen) -> threading.Thread:
+    """A thread that records in ``seen`` when (s after ``start``) the job is first recorded as
+    dismissed, and the status of its results then; it gives up after 5 s."""
+    def watch():
+        while "dismissed" not in seen and time.monotonic() - start < 5.0:
+            if table.get(job_id).status == "dismissed":
+                seen["dismissed"] = time.monotonic() - start
+                seen["results"] = store.open_run(run_dir).attrs["status"]
+            time.sleep(0.01)
+
+    watcher = threading.Thread(target=watch)
+    watcher.start()
+    return watcher
+
+
+def _started_lease(tmp_path):
+    """A claimed shock job's lease, its writer attached and one gauge row written."""
     table = JobTable(tmp_path / "jobs.sqlite")
     case = shock_case()
     table.submit(case.model_dump(mode="json"), cases.case_hash(case))
@@ -108,22 +121,45 @@ def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_p
     writer.start(layout_of(case))
     t = np.array([0.0])
     writer.gauges(t, rows("gauges", case, t)["pressure"])
-    c_code = _c_code_for(3.0)
-    seen = {}
+    return table, case, lease, writer
 
-    def watch(start):
-        while "dismissed" not in seen and time.monotonic() - start < 5.0:
-            if table.get(lease.job_id).status == "dismissed":
-                seen["dismissed"] = time.monotonic() - start
-                seen["results"] = store.open_run(tmp_path / "run").attrs["status"]
-            time.sleep(0.01)
 
+def test_a_cancel_whose_raise_is_cleared_silently_is_raised_again_and_ends_the_run(tmp_path):
+    """Code that clears the cancel's raise without a report (as C code calling PyErr_Clear does)
+    keeps the main thread in its phase: within a second the lease thread has recorded the job
+    and its results as dismissed, and it raises again until a raise gets through."""
+    table, case, lease, writer = _started_lease(tmp_path)
+    seen, cleared = {}, 0
     try:
         lease.phase(COMPILING)
         start = time.monotonic()
         table.cancel(lease.job_id)
-        watcher = threading.Thread(target=watch, args=(start,))
-        watcher.start()
+        watcher = _watch(table, lease.job_id, tmp_path / "run", start, seen)
+        while time.monotonic() - start < 3.0:
+            try:
+                time.sleep(0.01)  # a Python phase that does not poll
+            except CancelRequested:
+                cleared += 1
+        watcher.join()
+    finally:
+        lease.close()
+    assert cleared >= 2, cleared  # raised again after the first was cleared
+    assert seen.get("dismissed", 99.0) < 1.0 and seen["results"] == "dismissed", seen
+    assert lease.ended and table.get(lease.job_id).status == "dismissed"
+
+
+def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_path):
+    """The main thread is in C for 3 s after the cancel: within a second the lease thread has
+    closed the results as dismissed and recorded the job so; the main thread raises
+    CancelRequested as soon as it is back, and what its unwinding hands the writer is dropped."""
+    table, case, lease, writer = _started_lease(tmp_path)
+    c_code = _c_code_for(3.0)
+    seen = {}
+    try:
+        lease.phase(COMPILING)
+        start = time.monotonic()
+        table.cancel(lease.job_id)
+        watcher = _watch(table, lease.job_id, tmp_path / "run", start, seen)
         with pytest.raises(CancelRequested):
             try:
                 c_code()
