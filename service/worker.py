@@ -124,12 +124,17 @@ class Lease:
         return True
 
     def _end(self) -> None:
-        """End the cancelled run from the lease thread (module docstring)."""
+        """End the cancelled run from the lease thread (module docstring). The job is recorded as
+        dismissed even when its results could not be closed or read."""
+        warnings = None
         if self.writer is not None:
-            self.writer.dismiss()
+            try:
+                self.writer.dismiss()
+                warnings = results_warnings(self.writer.run_dir)
+            except Exception:
+                log.exception("job %s: closing its results as dismissed failed", self.job_id)
         try:
-            self.table.finish(self.job_id, self.owner, "dismissed", "cancelled on request",
-                              warnings=None if self.writer is None else results_warnings(self.writer.run_dir))
+            self.table.finish(self.job_id, self.owner, "dismissed", "cancelled on request", warnings=warnings)
         except sqlite3.Error as exc:  # tried again at the next poll
             log.warning("job %s: recording its cancel failed: %s", self.job_id, exc)
             return
@@ -153,18 +158,27 @@ class Lease:
         self._answer(answer)
 
     def _beat(self) -> None:
+        """The lease thread: a poll every ``POLL_S`` until the run ends. A poll that raises is
+        logged and the next one tries again: a lease thread that died would leave the job with
+        no heartbeat and its cancel unanswered."""
         while not self._done.wait(POLL_S):
-            if self.ended:  # no job left in the table: only the main thread to unwind
-                self._signal()
-                continue
-            due = self.lease_s / 3.0 if self._pending is None else PROGRESS_EVERY
-            if time.monotonic() - self._last_write >= due:
-                self._write()
-                continue
             try:
-                self._answer(self.table.poll(self.job_id, self.owner))
-            except sqlite3.Error as exc:
-                log.warning("job %s: reading its cancel flag failed: %s", self.job_id, exc)
+                self._poll()
+            except Exception:
+                log.exception("job %s: a poll of its lease failed", self.job_id)
+
+    def _poll(self) -> None:
+        if self.ended:  # no job left in the table: only the main thread to unwind
+            self._signal()
+            return
+        due = self.lease_s / 3.0 if self._pending is None else PROGRESS_EVERY
+        if time.monotonic() - self._last_write >= due:
+            self._write()
+            return
+        try:
+            self._answer(self.table.poll(self.job_id, self.owner))
+        except sqlite3.Error as exc:
+            log.warning("job %s: reading its cancel flag failed: %s", self.job_id, exc)
 
     # --- the main thread ----------------------------------------------------------------------
 

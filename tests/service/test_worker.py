@@ -102,7 +102,7 @@ def _watch(table, job_id, run_dir, start, seen) -> threading.Thread:
         while "dismissed" not in seen and time.monotonic() - start < 5.0:
             if table.get(job_id).status == "dismissed":
                 seen["dismissed"] = time.monotonic() - start
-                seen["results"] = store.open_run(run_dir).attrs["status"]
+                seen["results"] = (run_dir / store.RESULTS).exists() and store.open_run(run_dir).attrs["status"]
             time.sleep(0.01)
 
     watcher = threading.Thread(target=watch)
@@ -178,3 +178,39 @@ def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_p
     assert seen.get("dismissed", 99.0) < min(1.0, back) and seen["results"] == "dismissed", (seen, back)
     run = store.open_run(tmp_path / "run")
     assert run.attrs["status"] == "dismissed" and run.gauges.sizes["time"] == 1
+
+
+def test_a_cancel_is_recorded_even_when_the_results_cannot_be_closed(tmp_path):
+    """The lease thread's dismissal of the results raises: it is logged, the job is recorded as
+    dismissed all the same, and the lease thread goes on (it signals the main thread until a
+    raise gets through)."""
+    table = JobTable(tmp_path / "jobs.sqlite")
+    case = cases.load(QUICK["case"], QUICK["set"])
+    table.submit(case.model_dump(mode="json"), cases.case_hash(case))
+    lease = Lease(table, table.claim("w", 10), "w", 10, threading.Event())
+
+    class Unclosable:
+        run_dir = tmp_path / "run"
+
+        def dismiss(self):
+            raise RuntimeError("the results cannot be written")
+
+    lease.attach(Unclosable())
+    seen = {}
+    try:
+        lease.phase(COMPILING)
+        start = time.monotonic()
+        table.cancel(lease.job_id)
+        watcher = _watch(table, lease.job_id, tmp_path / "run", start, seen)
+        with pytest.raises(CancelRequested):
+            while time.monotonic() - start < 3.0:
+                try:
+                    time.sleep(0.01)
+                except CancelRequested:
+                    if not lease.ended:
+                        continue  # cleared, until the lease thread has ended the run
+                    raise
+        watcher.join()
+    finally:
+        lease.close()
+    assert seen.get("dismissed", 99.0) < 1.0, seen
