@@ -95,19 +95,24 @@ def _c_code_for(seconds: float):
     return lambda: hashlib.pbkdf2_hmac("sha256", b"key", b"salt", n)
 
 
-def _watch(table, job_id, run_dir, start, seen) -> threading.Thread:
-    """A thread that records in ``seen`` when (s after ``start``) the job is first recorded as
-    dismissed, and the status of its results then; it gives up after 5 s."""
+def _cancel_while_compiling(table, lease, run_dir, seen) -> tuple[float, threading.Thread]:
+    """Enter the compiling phase and cancel the job; returns when, and a thread that records in
+    ``seen`` when (s after that) the job is first recorded as dismissed, and the status of its
+    results then (it gives up after 5 s)."""
+    lease.phase(COMPILING)
+    start = time.monotonic()
+    table.cancel(lease.job_id)
+
     def watch():
         while "dismissed" not in seen and time.monotonic() - start < 5.0:
-            if table.get(job_id).status == "dismissed":
+            if table.get(lease.job_id).status == "dismissed":
                 seen["dismissed"] = time.monotonic() - start
                 seen["results"] = (run_dir / store.RESULTS).exists() and store.open_run(run_dir).attrs["status"]
             time.sleep(0.01)
 
     watcher = threading.Thread(target=watch)
     watcher.start()
-    return watcher
+    return start, watcher
 
 
 def _started_lease(tmp_path):
@@ -131,10 +136,7 @@ def test_a_cancel_whose_raise_is_cleared_silently_is_raised_again_and_ends_the_r
     table, case, lease, writer = _started_lease(tmp_path)
     seen, cleared = {}, 0
     try:
-        lease.phase(COMPILING)
-        start = time.monotonic()
-        table.cancel(lease.job_id)
-        watcher = _watch(table, lease.job_id, tmp_path / "run", start, seen)
+        start, watcher = _cancel_while_compiling(table, lease, tmp_path / "run", seen)
         while time.monotonic() - start < 3.0:
             try:
                 time.sleep(0.01)  # a Python phase that does not poll
@@ -156,10 +158,7 @@ def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_p
     c_code = _c_code_for(3.0)
     seen = {}
     try:
-        lease.phase(COMPILING)
-        start = time.monotonic()
-        table.cancel(lease.job_id)
-        watcher = _watch(table, lease.job_id, tmp_path / "run", start, seen)
+        start, watcher = _cancel_while_compiling(table, lease, tmp_path / "run", seen)
         with pytest.raises(CancelRequested):
             try:
                 c_code()
@@ -198,10 +197,7 @@ def test_a_cancel_is_recorded_even_when_the_results_cannot_be_closed(tmp_path):
     lease.attach(Unclosable())
     seen = {}
     try:
-        lease.phase(COMPILING)
-        start = time.monotonic()
-        table.cancel(lease.job_id)
-        watcher = _watch(table, lease.job_id, tmp_path / "run", start, seen)
+        start, watcher = _cancel_while_compiling(table, lease, tmp_path / "run", seen)
         with pytest.raises(CancelRequested):
             while time.monotonic() - start < 3.0:
                 try:
