@@ -182,6 +182,15 @@ def _artificial(i, j, dx, dz, r2, wx, wz, vdot, cbar, same, wall, d, g, h, prm):
     return visc * (2.0 * d[j] / (d[i] + d[j])), diff
 
 
+@njit(cache=True, inline="always", fastmath=FAST)
+def _hoop(r, u_r, dudr, r_axis):
+    """The hoop rate u_r / r, blended for r < r_axis towards its limit du_r/dr on the axis
+    (module docstring)."""
+    if r >= r_axis:
+        return u_r / r
+    return u_r / r_axis + (1.0 - r / r_axis) * dudr
+
+
 @njit(cache=True, parallel=True, fastmath=FAST)
 def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
     """Pass 2: time derivatives of the state rows (r, z, u_r, u_z, rho, e) of the real
@@ -258,10 +267,7 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
         else:
             gpx = (pe[i] - p_b) * (l00[i] * sx + l01[i] * sz) + px
             gpz = (pe[i] - p_b) * (l10[i] * sx + l11[i] * sz) + pz
-        if x[i] >= prm.r_axis:
-            hoop = vx[i] / x[i]
-        else:  # near the axis: blend towards the limit u_r/r -> du_r/dr (module docstring)
-            hoop = vx[i] / prm.r_axis + (1.0 - x[i] / prm.r_axis) * (l00[i] * g00 + l01[i] * g01)
+        hoop = _hoop(x[i], vx[i], l00[i] * g00 + l01[i] * g01, prm.r_axis)
         out[0, i] = vx[i]
         out[1, i] = vy[i]
         out[2, i] = -gpx / d[i] + ax
