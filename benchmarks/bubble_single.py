@@ -28,7 +28,8 @@ incompressible near field plus the outgoing wave at the retarded time), the form
 spherical boundary imposes. Rows labelled -aX run with numerics.alpha = X (ALPHAS: the viscosity
 ladder), the others with the library case's alpha; rows labelled -swN with numerics.alpha_switch
 (the compression switch, docs/method.md §4) and numerics.alpha_min = N, the others without it (a
-constant alpha). Rows saved before the mean
+constant alpha); rows labelled -cav with water.cavitation_pressure = 2339 Pa (the one-fluid cut-off
+at the vapour pressure, docs/method.md §8), the others with the law's tension. Rows saved before the mean
 gas pressure was recorded show nan in its column.
 
 Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--set key.path=value ...]
@@ -79,6 +80,8 @@ SWITCHED = (("tait", DX, 0.0, 4), ("tait", 0.8e-3, 0.0, 4), ("mg", DX, 0.0, 4), 
             ("mg", 0.6e-3, 0.005, 4),
             # the spacing that holds the library bubble's volume (0.756 mm: 1.018 x, service.checks.fitting_spacing)
             ("tait", 0.756e-3, 0.005, 4), ("mg", 0.756e-3, 0.005, 4))
+# Pa, the vapour pressure of water at 20 C: water.cavitation_pressure of the runs labelled -cav
+P_VAPOUR = 2339.0
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)
@@ -102,6 +105,8 @@ def runs() -> dict[str, dict]:
     for water, dx, alpha_min, dist in SWITCHED:  # the compression switch at the library alpha
         label = f"sphere-{dist}-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:g}mm")
         out[label] = {"dx": dx, "treatment": "sphere", "distance": dist, "water": water, "alpha_min": alpha_min}
+        if alpha_min and dist == 4 and dx != 0.6e-3:  # the same with the water cut off at its vapour pressure
+            out[f"{label}-cav"] = out[label] | {"cavitation": P_VAPOUR}
     return out
 
 
@@ -112,6 +117,8 @@ def overrides(spec: dict) -> dict:
             "water.eos": "tait" if spec["water"] == "tait" else "mie-gruneisen"}
     if spec.get("alpha") is not None:
         over["numerics.alpha"] = spec["alpha"]
+    if spec.get("cavitation") is not None:
+        over["water.cavitation_pressure"] = spec["cavitation"]
     over["numerics.alpha_switch"] = spec.get("alpha_min") is not None  # constant alpha unless -swN
     if spec.get("alpha_min") is not None:
         over["numerics.alpha_min"] = spec["alpha_min"]

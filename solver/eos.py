@@ -65,8 +65,18 @@ def phase_of(kind: int) -> int:
 
 @njit(cache=True)
 def pressure(kind, par, rho, e):
-    """p(rho, e) of P-4/P-5 (Mie-Grueneisen), P-6 (JWL), P-7 (Tait), P-8 (polytropic); water's
-    cut off at p_cav (module docstring)."""
+    """p(rho, e): the material's law (``law``), water's cut off at p_cav (module docstring)."""
+    p = law(kind, par, rho, e)
+    if kind == MIE_GRUNEISEN or kind == TAIT:
+        return max(p, par[CAVITATION])
+    return p
+
+
+@njit(cache=True)
+def law(kind, par, rho, e):
+    """p(rho, e) of P-4/P-5 (Mie-Grueneisen), P-6 (JWL), P-7 (Tait), P-8 (polytropic), water with
+    its tension: the liquid that the cut-off of ``pressure`` covers, whose sound speed and inverse
+    the cavitated water keeps (docs/method.md §8)."""
     if kind == MIE_GRUNEISEN:
         rho0, c, s1, s2, s3, g0, a = par[0], par[1], par[2], par[3], par[4], par[5], par[6]
         mu = rho / rho0 - 1.0
@@ -75,7 +85,7 @@ def pressure(kind, par, rho, e):
             num = rho0 * c * c * mu * (1.0 + (1.0 - 0.5 * g0) * mu - 0.5 * a * mu * mu)
             den = 1.0 - (s1 - 1.0) * mu - s2 * mu * mu / (mu + 1.0) - s3 * mu**3 / (mu + 1.0) ** 2
             return num / (den * den) + energy
-        return max(rho0 * c * c * mu + energy, par[CAVITATION])
+        return rho0 * c * c * mu + energy
     if kind == JWL:
         rho0, a_, b_, r1, r2, w = par[0], par[1], par[2], par[3], par[4], par[5]
         eta = rho / rho0
@@ -86,7 +96,7 @@ def pressure(kind, par, rho, e):
         )
     if kind == TAIT:
         rho0, c0, g, pb = par[0], par[1], par[2], par[3]
-        return max(c0 * c0 * rho0 / g * ((rho / rho0) ** g - 1.0) + pb, par[CAVITATION])
+        return c0 * c0 * rho0 / g * ((rho / rho0) ** g - 1.0) + pb
     # POLYTROPIC
     return par[1] * (rho / par[0]) ** par[2]
 
@@ -110,16 +120,18 @@ def _dp_drho(kind, par, rho, e):
     if kind == POLYTROPIC:
         return par[2] * par[1] / par[0] * (rho / par[0]) ** (par[2] - 1.0)
     d = 1.0e-6 * rho
-    return (pressure(kind, par, rho + d, e) - pressure(kind, par, rho - d, e)) / (2.0 * d)
+    return (law(kind, par, rho + d, e) - law(kind, par, rho - d, e)) / (2.0 * d)
 
 
 @njit(cache=True)
 def sound_speed(kind, par, rho, e):
-    """Isentropic sound speed, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho (docs/method.md §8).
+    """Isentropic sound speed of the law, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho with p =
+    ``law`` (docs/method.md §8): cavitated water keeps its liquid's c, which the time step and the
+    dissipation scale with, as Tait's analytic dp/drho always did.
 
     Floored at 1 % of the material's reference sound speed scale so that a particle in deep
     tension never gets an imaginary or zero speed (the time step would then ignore it)."""
-    p = pressure(kind, par, rho, e)
+    p = law(kind, par, rho, e)
     c2 = _dp_drho(kind, par, rho, e) + p / (rho * rho) * _dp_de(kind, par, rho)
     floor = 1.0e-4 * _dp_drho(kind, par, par[0], 0.0)
     if c2 < floor:
@@ -129,7 +141,7 @@ def sound_speed(kind, par, rho, e):
 
 @njit(cache=True)
 def density(kind, par, p, e):
-    """Inverse EOS rho(p, e) (needed by walls, split daughters and the initial state).
+    """Inverse of the law, rho(p, e) (needed by walls, split daughters and the initial state).
 
     Closed form for Tait and polytropic; for Mie-Grueneisen and JWL a Newton iteration on rho,
     safeguarded by bisection inside a bracket where p is monotonic, to a relative tolerance of
@@ -147,15 +159,15 @@ def density(kind, par, p, e):
         lo, hi = 0.5 * rho0, 2.2 * rho0
     else:
         lo, hi = 1.0e-6 * rho0, 3.0 * rho0
-    f_lo = pressure(kind, par, lo, e) - p
-    f_hi = pressure(kind, par, hi, e) - p
+    f_lo = law(kind, par, lo, e) - p
+    f_hi = law(kind, par, hi, e) - p
     if f_lo > 0.0:
         return lo
     if f_hi < 0.0:
         return hi
     x = rho0 if lo < rho0 < hi else 0.5 * (lo + hi)
     for _ in range(200):
-        f = pressure(kind, par, x, e) - p
+        f = law(kind, par, x, e) - p
         if f > 0.0:
             hi = x
         else:

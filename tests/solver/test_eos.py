@@ -79,6 +79,12 @@ def test_water_cavitates_at_its_cut_off(name):
     cut = par.copy()
     cut[eos.CAVITATION] = 2339.0
     np.testing.assert_array_equal([eos.pressure(kind, cut, rho, 0.0) for rho in rhos], np.maximum(law, 2339.0))
+    # the cavitated water keeps its liquid's sound speed and inverse (the law's, not the flat cut's)
+    for rho in rhos:
+        assert eos.sound_speed(kind, cut, rho, 0.0) == eos.sound_speed(kind, par, rho, 0.0)
+    assert eos.sound_speed(kind, cut, 0.95 * par[0], 0.0) > 0.5 * eos.sound_speed(kind, par, par[0], 0.0)
+    for p in law[::10]:
+        assert eos.density(kind, cut, p, 0.0) == eos.density(kind, par, p, 0.0)
     # a case's water.cavitation_pressure reaches the water's parameters; without it the law's tension
     case = {"mie-gruneisen": "shock-tnt-8.3kg", "tait": "bubble-single"}[name]
     set_ = materials(cases.load(case, {"water.cavitation_pressure": 2339.0}), 1.0e5)[1][0]
