@@ -15,7 +15,7 @@ Candidates (what the project has, issue 13: "model only what a scene requires"):
 * the SPH with the case's integrator, and for a charge the SPH started from the 1-D tier
   (``initial.remap`` at the measured 4.7 R0 and 200 cells, where the domain allows it).
 
-Each model is tried at the resolutions of its ladder (``solver.accuracy.LADDERS``): the measured
+Each model is tried at the resolutions of its ladder (``solver.ladders.LADDERS``): the measured
 levels and steps of 2^(1/4) from the coarsest of them up to the model's finest (SPH
 ``SPH_MAX_PER_RADIUS``, 1-D 5000 cells per radius), so a pick costs at most about 1.4 x the exact
 spacing's SPH run; the SPH bubble at its measured levels only (its band exists nowhere else).
@@ -66,7 +66,7 @@ def ladder(levels, finest: float) -> list[float]:
 
 def _families(case) -> list[tuple[str, str, list[float | None]]]:
     """(model, variant, resolutions) of every candidate model of the case's stage."""
-    from solver.accuracy import LADDERS
+    from solver.ladders import LADDERS
 
     if case.bubbles:
         return [("ode", "", [None]), ("sph", "", sorted(LADDERS["sph-bubble"].levels))]
@@ -85,7 +85,7 @@ def candidate(case, model: str, variant: str = "", n: float | None = None):
     schema's default where the model has no resolution: the fits and the ODEs do not use it) and
     the measured remap for the variant "remap"; its target dropped. Raises ``cases.CaseError``
     where the schema refuses that model for the scene."""
-    from solver.accuracy import REMAP_CELLS, REMAP_RADIUS
+    from solver.ladders import REMAP_CELLS, REMAP_RADIUS
     from solver.eos import charge_radius
 
     data = case.model_dump(mode="json", exclude={"accuracy"})

@@ -14,7 +14,7 @@ from service.app import create_app
 from service.checks import assess
 from service.settings import Settings
 from service.worker import work
-from solver import accuracy
+from solver import accuracy, ladders
 from solver.build import bubble_volume_ratios, spacing
 
 pytestmark = pytest.mark.filterwarnings("ignore:Using `httpx` with `starlette.testclient`")
@@ -36,8 +36,8 @@ def test_the_targets_are_the_error_model_s_quantities():
     from cases.schema import BUBBLE_TARGETS, SHOCK_TARGETS, Accuracy
 
     assert list(Accuracy.model_fields) == [*SHOCK_TARGETS, *BUBBLE_TARGETS]
-    assert set(SHOCK_TARGETS) == set(accuracy.LADDERS["sph-shock"].levels[5])
-    assert set(BUBBLE_TARGETS) == set(next(iter(accuracy.LADDERS["sph-bubble"].levels.values())))
+    assert set(SHOCK_TARGETS) == set(ladders.LADDERS["sph-shock"].levels[5])
+    assert set(BUBBLE_TARGETS) == set(next(iter(ladders.LADDERS["sph-bubble"].levels.values())))
 
 
 def test_a_target_is_validated_naming_the_field_and_its_range():
@@ -73,10 +73,10 @@ def test_the_cheapest_candidate_that_meets_the_band_is_picked():
     assert (chosen.model, record["remap"], record["resolution"]) == ("sph", True, 10)
     assert chosen.initial.remap is not None and chosen.accuracy is None
     e = record["band"]["impulse"]
-    assert (e["low"], e["high"]) == accuracy.LADDERS["sph-shock-remap"].levels[10]["impulse"]
+    assert (e["low"], e["high"]) == ladders.LADDERS["sph-shock-remap"].levels[10]["impulse"]
     assert _worst(accuracy.band(chosen), "impulse") <= 5.0
     # the coarsest meeting level of its ladder: the one below misses
-    ladder = select.ladder(accuracy.LADDERS["sph-shock-remap"].levels, SPH_MAX_PER_RADIUS)
+    ladder = select.ladder(ladders.LADDERS["sph-shock-remap"].levels, SPH_MAX_PER_RADIUS)
     below = select.candidate(cases.load("shock-tnt-8.3kg", target), "sph", "remap", ladder[ladder.index(10) - 1])
     assert _worst(accuracy.band(below), "impulse") > 5.0
     plain = next(r for r in record["rejected"] if r["candidate"].startswith("sph at "))
@@ -87,12 +87,12 @@ def test_the_cheapest_candidate_that_meets_the_band_is_picked():
 def test_a_shock_target_only_the_1d_tier_meets_picks_it_in_free_field_only():
     """Peak within 2 %: the fits (-3.8 to +4.4 %) and the SPH (no better than -5.2 % at 200 per
     radius, extrapolated) miss it; the 1-D tier meets it between 200 and 400 cells per radius."""
-    assert max(map(abs, accuracy.EMPIRICAL["peak_pressure"])) > 2.0
+    assert max(map(abs, ladders.EMPIRICAL["peak_pressure"])) > 2.0
     chosen, record = _pick(**{"accuracy.peak_pressure": 0.02})
     assert chosen.model == "1d" and record["model"] == "1d"
     n = record["resolution"]
     assert 200 < n < 400 and _worst(accuracy.band(chosen), "peak_pressure") <= 2.0
-    ladder = select.ladder(accuracy.LADDERS["1d"].levels, select.ONE_D_MAX_PER_RADIUS)
+    ladder = select.ladder(ladders.LADDERS["1d"].levels, select.ONE_D_MAX_PER_RADIUS)
     coarser = cases.load("shock-tnt-8.3kg", {"model": "1d", "resolution.particles_per_radius": ladder[ladder.index(n) - 1]})
     assert _worst(accuracy.band(coarser), "peak_pressure") > 2.0
     # walls nearer than the gauge: the 1-D tier (and the fits) are refused, and nothing else meets 2 %
@@ -126,10 +126,10 @@ def test_a_bubble_target_picks_the_ode_where_its_band_holds_and_the_measured_sph
     # (+13.8 % at R0/dx = 3.06 against the run's own initial state, and +4.8 % in radius from the
     # lattice's bubble volume there: +19.3 % against the bubble as given; 15 % is refused)
     chosen, record = _pick("bubble-single", **{"accuracy.min_radius": 0.20})
-    level = next(iter(accuracy.LADDERS["sph-bubble"].levels))
+    level = next(iter(ladders.LADDERS["sph-bubble"].levels))
     assert (chosen.model, record["resolution"]) == ("sph", pytest.approx(level))
     offset = bubble_volume_ratios(chosen, spacing(chosen))[0] ** (1 / 3)
-    measured = accuracy.LADDERS["sph-bubble"].levels[level]["min_radius"][0]
+    measured = ladders.LADDERS["sph-bubble"].levels[level]["min_radius"][0]
     assert record["band"]["min_radius"]["low"] == pytest.approx(100 * ((1 + measured / 100) * offset - 1))
     assert "not spherical" in next(r["reason"] for r in record["rejected"] if r["candidate"] == "ode")
 

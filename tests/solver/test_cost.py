@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import cases
-from solver import MemorySink, accuracy, cost, run
+from solver import MemorySink, accuracy, cost, ladders, run
 from solver.build import build
 
 BENCHMARKS = Path(__file__).parents[2] / "benchmarks"
@@ -59,7 +59,7 @@ def test_shock_bands_are_the_committed_benchmark(config, ladder):
     """The bands are the range over the gauges of benchmarks/shock_convergence.txt: when the
     benchmark is rerun with other numbers, this fails until the table follows."""
     measured = _convergence_rows(config)
-    table = accuracy.LADDERS[ladder].levels
+    table = ladders.LADDERS[ladder].levels
     assert set(table) == set(measured)
     for ppr, quantities in measured.items():
         for q, values in quantities.items():
