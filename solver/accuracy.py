@@ -44,12 +44,16 @@ def band(case) -> dict:
         n = min(b.radius for b in case.bubbles) / dx
         if case.domain.shape != "sphere" or case.environment.gravity or case.resolution.h_factor != 2.0:
             notes.append("measured in a far-field sphere without gravity at h = 2 dx; this case differs")
-        water = case.water.eos == "mie-gruneisen" or case.water.tait_c0 is not None
-        differs = (["water"] if water else []) + [k for k, v in BUBBLE_NUMERICS.items() if _get(case, k) != v]
+        mg = case.water.eos == "mie-gruneisen"
+        ladder = LADDERS["sph-bubble-mg" if mg else "sph-bubble"]
+        differs = (["water.tait_c0"] if case.water.tait_c0 is not None and not mg else []) + [
+            k for k, v in BUBBLE_NUMERICS.items() if _get(case, k) != v]
+        if case.water.cavitation_pressure is not None:
+            differs.append("water.cavitation_pressure")
         if differs:
-            notes.append("measured in Tait water at its artificial sound speed with the library's viscosity; this "
-                         f"case sets {', '.join(differs)} otherwise (benchmarks/bubble_single.txt has "
-                         "Mie-Grueneisen and viscosity rows)")
+            notes.append(f"measured in {'Mie-Grueneisen water' if mg else 'Tait water at its artificial sound speed'} "
+                         f"with the library's viscosity and no cavitation; this case sets {', '.join(differs)} "
+                         "otherwise (benchmarks/bubble_single.txt has viscosity and cavitation rows)")
         from solver.tiers import ambient_pressure
 
         for k, b in enumerate(case.bubbles):
@@ -58,8 +62,7 @@ def band(case) -> dict:
             if abs(ratio / BUBBLE_RATIO - 1.0) > 0.1 or b.gamma != 1.25 or len(case.bubbles) > 1:
                 notes.append(f"bubbles.{k}: p_g0/p_inf {ratio:.3g}, gamma {b.gamma:g} (measured on one bubble at "
                              f"{BUBBLE_RATIO:g}, 1.25)")
-        return _answer(case, LADDERS["sph-bubble"], n, _with_lattice(case, dx, _levels(LADDERS["sph-bubble"], n, exact=True),
-                                                                    notes), notes)
+        return _answer(case, ladder, n, _with_lattice(case, dx, _levels(ladder, n, exact=True), notes), notes)
     R0 = max(charge_radius(c.mass) for c in case.charges)
     if len(case.charges) > 1:
         notes.append("measured for one charge; this case has several")

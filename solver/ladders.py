@@ -18,7 +18,8 @@ with its source, the scene it was measured on and what the resolution counts. Er
   Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
   first collapse time, R_min; carried to the bubble as the case gives it with the case's own
-  lattice volume of the bubble (``solver.accuracy``).
+  lattice volume of the bubble (``solver.accuracy``); the same rows in Mie-Grueneisen water
+  (sphere-4-mg-sw0.005, at dx 1, 0.8, 0.756 and 0.6 mm = R0/5.1).
 """
 
 from __future__ import annotations
@@ -100,6 +101,23 @@ LADDERS = {
                "min_radius": (11.3, 11.3)},
         4.05: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.3, -1.3),
                "min_radius": (11.7, 11.7)},
+    }),
+    # the same in Mie-Grueneisen water (c = 1480 m/s): sphere-4-mg-sw0.005, -0.8mm, -0.756mm, -0.6mm
+    "sph-bubble-mg": Ladder("benchmarks/bubble_single.txt (sphere-4-mg-sw0.005, sphere-4-mg-sw0.005-0.8mm, "
+                            "sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm)",
+                            "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
+                            "sphere of 4 R_max, h = 2 dx, Mie-Grueneisen water (c = 1480 m/s), the library's viscosity, "
+                            "against Keller-Miksis of the same initial state at c = 1480 m/s (carried to the case's "
+                            "bubble as given with its own lattice volume: notes)",
+                            "particles per bubble radius", {
+        3.06: {"max_radius_time": (-2.9, -2.9), "max_radius": (-3.4, -3.4), "collapse_time": (-2.2, -2.2),
+               "min_radius": (3.4, 3.4)},
+        3.83: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.8, -1.8),
+               "min_radius": (9.5, 9.5)},
+        4.05: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.3, -1.3),
+               "min_radius": (9.1, 9.1)},
+        5.1: {"max_radius_time": (-1.7, -1.7), "max_radius": (-1.5, -1.5), "collapse_time": (-1.0, -1.0),
+               "min_radius": (2.4, 2.4)},
     }),
 }
 # Supponen et al. (J. Fluid Mech. 2016; docs/references.md): a collapse of anisotropy zeta = |grad p| R_max / dp below 1e-3

@@ -121,3 +121,23 @@ def test_the_bubble_lattice_volume_is_cheap_and_tends_to_the_sphere():
     assert abs(bubble_volume_ratios(fine, 1.0e-6)[0] - 1.0) < 1.0e-4
     band = accuracy.band(cases.load("bubble-single", {"resolution.dx": 1.0e-7}))
     assert all(q["low"] is None for q in band["quantities"].values())
+
+
+def test_a_bubble_in_physical_water_gets_the_band_measured_in_physical_water():
+    """The SPH bubble band is the ladder of the case's water law: Mie-Grueneisen rows for a case in
+    Mie-Grueneisen water (no note that its water differs), the Tait rows otherwise; a case with a
+    cavitation cut-off is told that the ladders ran without one."""
+    over = {"resolution.dx": 1.0e-3, "domain.shape": "sphere", "domain.radius": 0.06, "domain.mirror_z": 0.0,
+            "environment.gravity": False}
+    mg = accuracy.band(cases.load("bubble-single", {**over, "water.eos": "mie-gruneisen"}))
+    tait = accuracy.band(cases.load("bubble-single", over))
+    assert "sphere-4-mg-sw0.005" in mg["source"] and "sphere-4-tait-sw0.005" in tait["source"]
+    assert not any("water" in n and "measured in" in n for n in mg["notes"] + tait["notes"]), (mg["notes"], tait["notes"])
+    from solver.build import bubble_volume_ratios
+
+    d = bubble_volume_ratios(cases.load("bubble-single", over), 1.0e-3)[0] ** (1.0 / 3.0) - 1.0
+    for band, ladder in ((mg, "sph-bubble-mg"), (tait, "sph-bubble")):
+        measured = ladders.LADDERS[ladder].levels[3.06]["min_radius"][0]  # carried to the lattice's bubble
+        assert math.isclose(band["quantities"]["min_radius"]["low"], 100.0 * ((1 + measured / 100.0) * (1 + d) - 1))
+    cut = accuracy.band(cases.load("bubble-single", {**over, "water.cavitation_pressure": 2339.0}))
+    assert any("water.cavitation_pressure" in n for n in cut["notes"]), cut["notes"]
