@@ -280,7 +280,8 @@ def report() -> None:
     head = (f"{'run':>27} {'N':>6} {'wall s':>7} | " + " | ".join(f"{name:>16}" for _, name, _, _ in QUANTITIES))
     L = ["Errors against Keller-Miksis of the same initial state at c = 1480 m/s (physical water), and in brackets at "
          "the run's own c (model-consistent); dx = 1 mm unless the label says; -aX: numerics.alpha = X, else the "
-         "library case's; -swN: the compression switch with numerics.alpha_min = N; nan: not recorded by that run",
+         "library case's; -swN: the compression switch with numerics.alpha_min = N; -cav: "
+         "water.cavitation_pressure = 2339 Pa (the cut-off at the vapour pressure); nan: not recorded by that run",
          head]
     for k in order:
         m = metas[k]
