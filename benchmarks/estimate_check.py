@@ -3,7 +3,7 @@
     python benchmarks/estimate_check.py        # every run -> estimate_check.txt
 
 Each run goes in its own process, as a user's ``axisph run`` would: ``service.checks.assess``
-(the dry build, ``solver.cost.steps`` and the throughput probe of this process), then the build
+(the dry build, ``solver.cost.stepping`` and the throughput probe of this process), then the build
 and the run to t_end, timed; the estimate's wall time (build + particle-steps / throughput) against
 the measured build + run, and its steps against the steps taken. The machine is shared, so the
 load during the probe and during the run is recorded beside each row (os.getloadavg).

@@ -9,7 +9,7 @@ would: validated (``cases.load``), assessed as the service does before queueing
 its own process (so that a crash or a hang is seen as one, with ``TIMEOUT_S``). Its verdict:
 
 * ``ok``: the run ended successful at t_end with every bubble and diagnostics row finite, the
-  fluid mass unchanged to 1e-12, and a step count within a factor 3 of ``solver.cost.steps`` (a
+  fluid mass unchanged to 1e-12, and a step count within a factor 3 of ``solver.cost.stepping`` (a
   sane step count); a gauge's NaN rows (no water near it: inside the products or a bubble) are
   noted, as the results' warnings say them;
 * ``refused``: a clear error before anything runs, naming the field (and the message);
@@ -141,7 +141,7 @@ def evaluate(name: str, overrides: dict) -> dict:
         model = build(case)
     except cases.CaseError as exc:
         return {"verdict": "refused", "message": str(exc)}
-    estimated = cost.steps(model) if case.model == "sph" else math.nan
+    estimated = cost.stepping(model)[0] if case.model == "sph" else math.nan
     sink = solver.MemorySink()
     start = time.perf_counter()
     try:

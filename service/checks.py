@@ -212,13 +212,13 @@ def assess(case_json: dict, max_particles: int) -> dict:
             else:
                 build_s = time.perf_counter() - start
                 warnings += model_warnings(model)
-                steps = cost.steps(model)
+                steps, particles = cost.stepping(model)
                 if math.isfinite(steps):
                     estimate["n_particles"] = model.parts.n
                     estimate["steps"] = round(steps)
-                    stepping = cost.wall_time(model, steps)  # None before the kernels are compiled here
+                    stepping = cost.wall_time(model, steps, particles)  # None before the kernels are compiled here
                     if stepping is not None:
-                        estimate["particle_steps_per_s"] = model.parts.n * steps / stepping
+                        estimate["particle_steps_per_s"] = particles * steps / stepping
                     estimate["wall_s"] = None if stepping is None else build_s + stepping
     return {"estimate": estimate, "errors": errors, "warnings": warnings}
 

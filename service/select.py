@@ -27,7 +27,7 @@ the cheapest; among the models the lowest estimated cost wins.
 
 Cost, in seconds on one thread at the committed throughputs (not this machine's probe), so that the
 same case picks the same model at submission and again in the worker: SPH, particles
-(``solver.estimate``) x steps (``solver.cost.steps`` of the model built at a resolution of at most
+(``solver.estimate``) x steps (``solver.cost.stepping`` of the model built at a resolution of at most
 ``BUILD_PARTICLES`` particles, scaled as 1/h to the candidate's) x ``SPH_PARTICLE_STEP_S`` (RK4) x the
 candidate integrator's right-hand sides per step over RK4's, plus
 the 1-D stage of a remap; 1-D, ``solver.cost.one_d_wall_time``; fits and ODEs, rows x
@@ -143,7 +143,7 @@ def cost_s(case) -> float:
 
 
 def steps_per_h(case) -> tuple[float, float]:
-    """(steps x h, start time) of an SPH candidate: ``solver.cost.steps`` of its model built at
+    """(steps x h, start time) of an SPH candidate: ``solver.cost.stepping`` of its model built at
     a resolution of at most ``BUILD_PARTICLES`` particles (the steps scale as 1/h: the states
     that set dt are the fast tier's, not the lattice's); NaN where it cannot be built so."""
     from solver import cost, estimate
@@ -162,7 +162,7 @@ def steps_per_h(case) -> tuple[float, float]:
         model = build(small)
     except cases.CaseError:
         return math.nan, math.nan
-    return cost.steps(model) * model.h, model.t
+    return cost.stepping(model)[0] * model.h, model.t
 
 
 def _family(case, model: str, variant: str, levels: list, targets: dict, best: dict):

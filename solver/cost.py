@@ -20,7 +20,8 @@ time is W_ref (N/N_ref)^2 g(t/R0)/g(t_ref/R0_ref), g(x) = x (1 + c0 x), scaled f
 level of benchmarks/spherical_reference.txt (``ONE_D_REFERENCE``, one thread), which the other
 levels from 200 cells up follow within 1.5 x (tests/solver/test_cost.py).
 
-Wall time. Steps times the cost of a step on this machine, a + b N for N fluid particles,
+Wall time. Steps times the cost of a step on this machine, a + b N for N fluid particles (the
+start's, plus the gas particles VAS adds as the fast tier's gas grows, averaged over the steps),
 measured by ``step_cost``: a short timed probe (the median of ``PROBE_STEPS`` steps of a small
 library model at two sizes, after one untimed step that loads the compiled kernels), once per process and per
 scene kind and integrator, so that the figure is that of the machine and load the run will meet,
@@ -74,29 +75,51 @@ def kind(case) -> str:
     return "shock" if case.charges else "bubble"
 
 
-def steps(model) -> float:
-    """Estimated steps of a built SPH model from its start time to time.t_end (module docstring);
-    NaN where the fast tier fails at its first step."""
+def stepping(model) -> tuple[float, float]:
+    """(steps, particles) of a built SPH model from its start time to time.t_end (module
+    docstring): the estimated steps, and the fluid particles of a mean step, each step weighted
+    alike (the gas's particles multiply as VAS splits it, ``_gas_growth``); NaN steps where the
+    fast tier fails at its first step."""
     case = model.case
     t0, t_end = model.t, case.time.t_end
+    n = float(model.parts.n)
     if t_end <= t0:
-        return 0.0
+        return 0.0, n
     times = np.linspace(t0, t_end, SAMPLES + 1)
-    c, u, a = (_charge_states if case.charges else _bubble_states)(model, times)
+    c, u, a, area = (_charge_states if case.charges else _bubble_states)(model, times)
     done = c.shape[0]
     if done == 0:  # the fast tier failed at once
-        return math.nan
+        return math.nan, n
     dt = np.array([motion.time_step(c[k], u[k], np.zeros_like(u[k]), a[k], np.zeros_like(a[k]), model.h,
                                     case.time.cfl) for k in range(done)])
     rate = 1.0 / dt
+    added = _gas_growth(model, area)
     if done < times.size:  # the fast tier stopped early: the rest at the mean of its second half
         rate = np.concatenate([rate, np.full(times.size - done, np.mean(rate[done // 2:]))])
-    return float(np.trapezoid(rate, times))
+        added = np.concatenate([added, np.full(times.size - done, added[-1])])
+    steps_ = float(np.trapezoid(rate, times))
+    return steps_, n + float(np.trapezoid(rate * added, times)) / steps_
+
+
+def _gas_growth(model, area: np.ndarray) -> np.ndarray:
+    """The gas particles added by VAS when the gas's area in the r-z plane is ``area`` times its
+    area at the start (its particles' areas dx^2 then): a particle splits into four when its area
+    reaches alpha_split dx^2 (docs/method.md §9), and a gas that expands evenly splits all at once,
+    so its n0 particles have become n0 4^k once the area has passed alpha_split 4^(k - 1). The
+    merges of a collapse are not counted (never fewer than at the start)."""
+    vas = model.case.numerics.vas
+    n0 = float(np.count_nonzero(model.parts.bubble >= 0))
+    if not vas.enabled:
+        return np.zeros(area.shape)
+    splits = np.where(area >= vas.alpha_split, np.floor(np.log(np.maximum(area, 1.0) / vas.alpha_split) / math.log(4.0)) + 1.0,
+                      0.0)
+    return n0 * (4.0**splits - 1.0)
 
 
 def _charge_states(model, times):
     """c, u (and zero accelerations) of the 1-D tier's cells at ``times``, one row per time
-    reached, for the case's largest charge."""
+    reached, for the case's largest charge, and the products' area in the r-z plane against the
+    start's, (R_p(t) / R_p(0))^2 of their outer radius."""
     from solver.tiers import lagrangian1d as lg
     from solver.tiers import spherical
 
@@ -104,18 +127,19 @@ def _charge_states(model, times):
     largest = max(case.charges, key=lambda ch: ch.mass)
     one = case.model_copy(update={"charges": [largest]})
     grid = spherical.initial_grid(one, spherical.scene_of(one, CELLS_PER_RADIUS))
-    c, u = [], []
+    c, u, radius = [], [], []
     for t in times:
         code = lg.FULL
         while grid.t < t and code != lg.FAILED and grid.steps < TIER_STEPS:
             code, _ = grid.advance(t, max_steps=TIER_STEPS - grid.steps)
-        if grid.t < t:  # out of steps (or failed): the rest is extrapolated by ``steps``
+        if grid.t < t:  # out of steps (or failed): the rest is extrapolated by ``stepping``
             break
         state = grid.state()
         c.append(state["c"])
         u.append(state["u"])
+        radius.append(state["nodes"][np.argmin(state["material"] == state["material"][0])])
     c, u = _padded(c), _padded(u)
-    return c, u, np.zeros_like(u)
+    return c, u, np.zeros_like(u), (np.array(radius) / radius[0]) ** 2 if radius else np.zeros(0)
 
 
 def _padded(rows: list) -> np.ndarray:
@@ -130,7 +154,8 @@ def _padded(rows: list) -> np.ndarray:
 
 def _bubble_states(model, times):
     """c, u, a of each bubble's gas and of the water at its wall (Keller-Miksis of the built
-    model), two entries per bubble, one row per time reached."""
+    model), two entries per bubble, one row per time reached, and the bubbles' area in the r-z
+    plane against the start's, sum R^2 / sum R0^2."""
     from solver.tiers import bubble_ode, scene_of_model
 
     parts = model.parts
@@ -138,10 +163,11 @@ def _bubble_states(model, times):
     water = int(parts.mat[parts.bubble < 0][0])
     gases = [int(parts.mat[parts.bubble == k][0]) for k in range(scene.n)]
     kinds, pars = model.mat_kind, model.mat_par
-    c, u, a = [], [], []
+    c, u, a, area = [], [], [], []
     try:
         for block, _ in bubble_ode.march(scene, times):  # (a bubble scene starts at t = 0)
             for R, U, A in zip(block.R, block.U, block.A):
+                area.append(np.sum(R**2) / np.sum(scene.radius**2))
                 p = scene.gas_pressure(R)
                 row = []
                 for k in range(scene.n):
@@ -155,8 +181,8 @@ def _bubble_states(model, times):
             if block.steps >= TIER_STEPS:
                 break
     except bubble_ode.OdeFailure:
-        pass  # the rows so far; the rest is extrapolated by ``steps``
-    return np.array(c), np.array(u), np.array(a)
+        pass  # the rows so far; the rest is extrapolated by ``stepping``
+    return np.array(c), np.array(u), np.array(a), np.array(area)
 
 
 _MEASURED: dict[tuple[str, str], tuple[float, float]] = {}
@@ -207,8 +233,8 @@ def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None
     return _MEASURED[key]
 
 
-def wall_time(model, steps_: float) -> float | None:
-    """Seconds the stepping of a built model will take: steps x (a + b N), ``step_cost`` (None
-    where that is not measured yet)."""
+def wall_time(model, steps_: float, particles: float) -> float | None:
+    """Seconds the stepping of a built model will take: steps x (a + b N) for N fluid particles
+    of a mean step (``stepping``), ``step_cost`` (None where that is not measured yet)."""
     cost = step_cost(kind(model.case), model.case.integrator())
-    return None if cost is None else steps_ * (cost[0] + cost[1] * model.parts.n)
+    return None if cost is None else steps_ * (cost[0] + cost[1] * particles)

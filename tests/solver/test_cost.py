@@ -4,6 +4,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import cases
@@ -25,7 +26,7 @@ def test_estimated_steps_within_1_5x_of_a_real_run(name, overrides):
     """Issue 13's acceptance for the cost model: the step count of the time-step rule applied to
     the fast tier's states, against the steps the SPH run takes."""
     case = cases.load(name, overrides)
-    estimated = cost.steps(build(case))
+    estimated = cost.stepping(build(case))[0]
     taken = run(build(case), MemorySink())["steps"]
     assert 1 / 1.5 < estimated / taken < 1.5, (estimated, taken)
 
@@ -141,3 +142,26 @@ def test_a_bubble_in_physical_water_gets_the_band_measured_in_physical_water():
         assert math.isclose(band["quantities"]["min_radius"]["low"], 100.0 * ((1 + measured / 100.0) * (1 + d) - 1))
     cut = accuracy.band(cases.load("bubble-single", {**over, "water.cavitation_pressure": 2339.0}))
     assert any("water.cavitation_pressure" in n for n in cut["notes"]), cut["notes"]
+
+
+def test_the_particles_that_vas_adds_to_the_expanding_products_are_counted():
+    """The library charge at 5 per radius to 0.2 ms: its products split once (their area passes
+    alpha_split = 1.6 x the start's by ~0.04 ms), adding ~50 particles to the 2100. The estimated
+    fluid particles of a mean step (solver.cost.stepping) against the run's: the particles VAS
+    adds within half of the run's (the 1-D tier's products radius times the split), the mean
+    within 3 % (where the start's count alone would already be within 3 %, the added ones are
+    what the first check is for)."""
+    from solver.step import Stepper
+
+    case = cases.load("shock-tnt-8.3kg", {"resolution.particles_per_radius": 5, "domain.size": "auto",
+                                          "time.t_end": 2.0e-4})
+    model = build(case)
+    n0 = model.parts.n
+    _, particles = cost.stepping(model)
+    stepper, counts = Stepper(model), []
+    while model.t < case.time.t_end * (1.0 - 1e-12):
+        stepper.step(case.time.t_end - model.t)
+        counts.append(model.parts.n)
+    added = np.mean(counts) - n0
+    assert added > 20 and 0.5 < (particles - n0) / added < 1.5, (particles - n0, added)
+    assert abs(particles / np.mean(counts) - 1.0) < 0.03
