@@ -128,7 +128,9 @@ def model_warnings(model) -> list[str]:
     """What a built SPH model's results should carry as warnings (none for the fast tiers):
     gauges in a sponge layer, where the waves are damped on purpose and the recorded pressure is
     not the free field's; bubbles whose lattice cells hold a volume whose equivalent radius is
-    more than BUBBLE_RADIUS_WARN off the case's (solver.build, info["bubble_volume_ratio"])."""
+    more than BUBBLE_RADIUS_WARN off the case's (solver.build, info["bubble_volume_ratio"]);
+    several bubbles in water with no cavitation cut-off (docs/method.md §8: a pair's rebound tore
+    the water and blew up without one)."""
     ratios = getattr(model, "info", {}).get("bubble_volume_ratio", [])
     off = [(k, v, v ** (1.0 / 3.0) - 1.0) for k, v in enumerate(ratios)]
     off = [(k, v, dr) for k, v, dr in off if abs(dr) > BUBBLE_RADIUS_WARN]
@@ -137,6 +139,11 @@ def model_warnings(model) -> list[str]:
     out = [f"bubbles.{k}: the lattice at dx = {model.dx:.4g} m puts {ratio:.3f} x its volume into its particles "
            f"(equivalent radius {100 * dr:+.1f} %), so the run is of that bubble: R_max and the period move by about "
            f"as much{hint}" for k, ratio, dr in off]
+    case = model.case
+    if case.model == "sph" and len(case.bubbles) > 1 and case.water.cavitation_pressure is None:
+        out.append("water.cavitation_pressure is not set: where bubbles merge and rebound the water can stand in "
+                   "deep tension and tear, and a library pair blew up so without it; both pair cases set 2339 Pa, "
+                   "the vapour pressure at 20 C (docs/method.md §8)")
     return out + _gauge_warnings(model)
 
 

@@ -203,3 +203,20 @@ def test_a_bubble_the_lattice_misses_is_warned():
     dx = float(warning.split("resolution.dx = ")[1].split(" m")[0])
     ratio = recorded(build(cases.load("bubble-single", {"resolution.dx": dx})))
     assert 8.0e-4 <= dx < 1.0e-3 and abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (dx, ratio)
+
+
+def test_several_bubbles_without_a_cavitation_cut_off_are_warned():
+    """A pair's rebound tears water that has no cut-off (docs/method.md §8): a model of several
+    bubbles without water.cavitation_pressure is warned, naming the field; the library pair (which
+    sets it), a single bubble and the pair's ODE tier are not."""
+    from service.checks import model_warnings
+
+    def warned(name, over):
+        return [w for w in model_warnings(build(cases.load(name, over)))
+                if w.startswith("water.cavitation_pressure")]
+
+    coarse = {"resolution.dx": 3.0e-3}
+    assert warned("bubble-pair-g1.66", {**coarse, "water.cavitation_pressure": None})
+    assert not warned("bubble-pair-g1.66", coarse)
+    assert not warned("bubble-single", coarse)
+    assert not warned("bubble-pair-g1.66", {"model": "ode", "water.cavitation_pressure": None})
