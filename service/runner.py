@@ -55,9 +55,9 @@ class CancelRequested(BaseException):
 
 @contextmanager
 def compile_phases(phase: Phase):
-    """Report Numba compilations through ``phase``: ``COMPILING`` when the first starts, None
-    when the last ends (kernels compile each other; loading one from the cache is no
-    compilation)."""
+    """Report Numba compilations through ``phase``: ``COMPILING`` when each starts (kernels
+    compile each other: a worker's cancel raises there, in Python, between two compilations), None
+    when the last ends (loading a kernel from the cache is no compilation)."""
     from numba.core import event
 
     class Listener(event.Listener):
@@ -65,8 +65,7 @@ def compile_phases(phase: Phase):
 
         def on_start(self, ev):
             self.depth += 1
-            if self.depth == 1:
-                phase(COMPILING)
+            phase(COMPILING)
 
         def on_end(self, ev):
             self.depth -= 1

@@ -7,20 +7,20 @@ worker took the job over after this one stalled, so this one must stop writing).
 
 A cancel acts within a second in every phase. The lease thread reads the job's cancel flag
 every ``POLL_S``; a running solver sees it at its next chunk of steps (``runner`` phases: about
-half a second), and a job in a phase that does not poll (building the model, compiling kernels)
-is interrupted in the worker's main thread: the lease sends it ``SIGUSR1``, whose handler raises
-``runner.CancelRequested`` while such a phase lasts. A raise can be lost: one inside a callback
-from C (llvmlite's object cache calls back into Python while Numba compiles) is dropped by the
-interpreter and reported to ``sys.unraisablehook``, whose lease hook re-arms the handler; one that
-C code clears without a report leaves the main thread in the phase, and the lease re-arms the
-handler when the phase outlasts the raise by ``GRACE_S``. The lease thread signals again at each
-poll until a raise gets through. A signal cannot interrupt C++ code either (LLVM optimising or
-emitting a kernel can hold the main thread for seconds on a busy machine). So the lease thread
-does not wait on the main thread: when the run is still in such a phase ``GRACE_S`` after the
-cancel was seen, it ends the run itself -- the results are closed as dismissed (``runner.
-ResultsWriter.dismiss``, after which the main thread's writes are dropped) and the job is recorded
-as dismissed (retried at the next poll if the table was busy) -- and the main thread unwinds when
-a raise gets through or its phase polls.
+half a second). A job in a phase that does not poll is ended by the lease thread itself when no
+raise has ended it ``GRACE_S`` after the cancel was seen: the results are closed as dismissed
+(``runner.ResultsWriter.dismiss``, after which the main thread's writes are dropped) and the job is
+recorded as dismissed (tried again at the next poll if the table was busy); the main thread then
+unwinds where it can:
+
+* building (or restoring) the model, Python and NumPy: the lease sends the main thread
+  ``SIGUSR1``, whose handler raises ``runner.CancelRequested``; a raise that something swallows
+  (a callback from C, code that clears the error) is raised again when the phase outlasts it by
+  ``GRACE_S``;
+* compiling kernels: no signal. A raise inside the compiler can land in one of llvmlite's
+  callbacks from C++, which then hands LLVM a null result: a worker crashed so (SIGSEGV, CI of
+  2026-12-22). ``runner.compile_phases`` reports every compilation's start, and the cancel is
+  raised there, in Python, before the next kernel's compilation begins.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ import os
 import signal
 import socket
 import sqlite3
-import sys
 import threading
 import time
 import uuid
@@ -39,7 +38,7 @@ from pathlib import Path
 from service import lifetime
 from service.job import Job
 from service.jobs import JobTable
-from service.runner import INFRASTRUCTURE, CancelRequested, Eta, Outcome, execute_job, results_warnings
+from service.runner import BUILDING, INFRASTRUCTURE, RESTORING, CancelRequested, Eta, Outcome, execute_job, results_warnings
 from service.settings import LEASE_S, Settings
 
 log = logging.getLogger("axisph.worker")
@@ -51,6 +50,8 @@ POLL_S = 0.2
 # A cancel in a phase that does not poll and that no raise has ended after this long (s) is ended
 # by the lease thread (module docstring).
 GRACE_S = 0.25
+# The phases in which a cancel signals the main thread (module docstring).
+SIGNALLED = (BUILDING, RESTORING)
 
 
 def owner_id() -> str:
@@ -81,7 +82,7 @@ class Lease:
         self.interrupted = False  # CancelRequested was raised
         self.ended = False  # the lease thread ended the cancelled run itself
         self.writer = None  # the run's runner.ResultsWriter, once the runner attaches it
-        self._interruptible = False
+        self._phase: str | None = None  # the runner's phase that does not poll, None in one that does
         self._cancel_seen: float | None = None
         self._raised = 0.0  # when the last CancelRequested was raised
         self._shown: str | None = None  # the phase shown in the progress info until the first chunk
@@ -93,7 +94,6 @@ class Lease:
         self._main = threading.current_thread() is threading.main_thread()
         if self._main:
             self._previous = signal.signal(signal.SIGUSR1, self._on_signal)
-            self._previous_hook, sys.unraisablehook = sys.unraisablehook, self._on_unraisable
         self._thread = threading.Thread(target=self._beat, name=f"lease-{job.id}", daemon=True)
         self._thread.start()
 
@@ -104,24 +104,23 @@ class Lease:
             self.lost = True
         elif answer:
             self.cancel = True
-            if self._signal():
+            if self._phase is not None:
+                self._signal()
                 now = time.monotonic()
                 self._cancel_seen = self._cancel_seen or now
                 if now - self._cancel_seen >= GRACE_S and not self.ended:
                     self._end()
 
-    def _signal(self) -> bool:
-        """While the main thread is in a phase that a cancel interrupts: SIGUSR1 to it unless a
-        raise is on its way (re-armed when the phase outlasts the last raise by ``GRACE_S``: the
-        raise was lost); whether it is in such a phase."""
-        if not (self._main and self._interruptible):
-            return False
+    def _signal(self) -> None:
+        """SIGUSR1 to the main thread while it builds the model, unless a raise is on its way
+        (again once the phase outlasts the last raise by ``GRACE_S``: that raise was lost)."""
+        if not (self._main and self._phase in SIGNALLED):
+            return
         if self.interrupted and time.monotonic() - self._raised >= GRACE_S:
             log.info("job %s: the cancel's raise was lost; raising again", self.job_id)
             self.interrupted = False
         if not self.interrupted:
             signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
-        return True
 
     def _end(self) -> None:
         """End the cancelled run from the lease thread (module docstring). The job is recorded as
@@ -189,23 +188,18 @@ class Lease:
         raise CancelRequested(f"run {self.job_id} cancelled")
 
     def _on_signal(self, signum, frame) -> None:
-        if self._interruptible and not self.interrupted:
+        if self._phase in SIGNALLED and not self.interrupted:
             self._interrupt()
 
-    def _on_unraisable(self, unraisable) -> None:
-        if isinstance(unraisable.exc_value, CancelRequested):
-            self.interrupted = False  # dropped in a callback from C: the next signal raises again
-        else:
-            self._previous_hook(unraisable)
-
     def phase(self, text: str | None) -> None:
-        """``runner`` phases: a phase that does not poll can be interrupted, and is shown."""
-        self._interruptible = text is not None
+        """``runner`` phases: a phase that does not poll is ended by a cancel (module docstring),
+        and is shown; a cancel already seen raises as one begins (each compilation's start)."""
+        self._phase = text
         if text is not None and text != self._shown:
             self._shown = text
             self._pending = {"fraction": 0.0, "t": 0.0, "wall_time": 0.0, "info": {"phase": text}}
-        if self._interruptible and self.cancel and not self.interrupted:
-            self._interrupt()
+        if text is not None and self.cancel and (not self.interrupted or time.monotonic() - self._raised >= GRACE_S):
+            self._interrupt()  # (again where the last raise was lost)
 
     def attach(self, writer) -> None:
         """``runner.execute``'s ``attach``: the run's writer, dismissed at once if the run ended."""
@@ -222,12 +216,11 @@ class Lease:
         return self.cancel or self.lost or self.shutdown.is_set()
 
     def close(self) -> None:
-        self._interruptible = False
+        self._phase = None
         self._done.set()
         self._thread.join()
         if self._main:  # (not back to the default action, which ends the process, for a late signal)
             signal.signal(signal.SIGUSR1, self._previous if self._previous != signal.SIG_DFL else signal.SIG_IGN)
-            sys.unraisablehook = self._previous_hook
         if self._pending is not None and not self.lost:
             self._write()
 

@@ -1,7 +1,8 @@
 """How a worker ends a job: the solver's verdict fails it at once, an infrastructure failure
-queues it again, and a cancel in a phase that does not poll acts even when its first raise is
-dropped inside a callback from C or cleared silently, or when the main thread is in C code that
-no signal handler interrupts."""
+queues it again, and a cancel in a phase that does not poll acts within a second: while the model
+is built even when its first raise is dropped inside a callback from C or cleared silently, or
+when the main thread is in C code that no signal handler interrupts; while kernels compile
+without a signal, raised at the next compilation's start."""
 
 import ctypes
 import ctypes.util
@@ -15,7 +16,7 @@ import pytest
 import cases
 import store
 from service.jobs import JobTable
-from service.runner import COMPILING, CancelRequested, ResultsWriter
+from service.runner import BUILDING, COMPILING, CancelRequested, ResultsWriter
 from service.settings import Settings
 from service.worker import POLL_S, Lease, run_claimed, work
 from tests.servers import QUICK, SPH
@@ -51,9 +52,9 @@ def test_infrastructure_failure_is_retried(tmp_path):
 
 
 def test_a_cancel_dropped_in_a_callback_from_c_is_raised_again(tmp_path):
-    """As llvmlite's object cache does while Numba compiles, libc's qsort calls back into Python:
-    the cancel's signal arrives during the callback, whose raise the interpreter drops. The
-    cancel must still end the phase, within a second."""
+    """libc's qsort calls back into Python while the model is built: the cancel's signal arrives
+    during the callback, whose raise the interpreter drops. The cancel must still end the phase,
+    within a second."""
     table = JobTable(tmp_path / "jobs.sqlite")
     case = cases.load(QUICK["case"], QUICK["set"])
     table.submit(case.model_dump(mode="json"), cases.case_hash(case))
@@ -71,12 +72,12 @@ def test_a_cancel_dropped_in_a_callback_from_c_is_raised_again(tmp_path):
     qsort = ctypes.CDLL(ctypes.util.find_library("c")).qsort
     items = (ctypes.c_int * 2)(2, 1)
     try:
-        lease.phase(COMPILING)
+        lease.phase(BUILDING)
         table.cancel(lease.job_id)
         start = time.monotonic()
         with pytest.raises(CancelRequested):
             qsort(items, 2, ctypes.sizeof(ctypes.c_int), slow_compare)
-            assert lease.cancel and not lease.interrupted  # it was raised, and dropped
+            assert lease.cancel and lease.interrupted  # it was raised, and dropped
             while time.monotonic() - start < 5.0:
                 time.sleep(0.01)  # a Python phase that does not poll
         assert time.monotonic() - start < 1.0
@@ -95,11 +96,11 @@ def _c_code_for(seconds: float):
     return lambda: hashlib.pbkdf2_hmac("sha256", b"key", b"salt", n)
 
 
-def _cancel_while_compiling(table, lease, run_dir, seen) -> tuple[float, threading.Thread]:
-    """Enter the compiling phase and cancel the job; returns when, and a thread that records in
-    ``seen`` when (s after that) the job is first recorded as dismissed, and the status of its
-    results then (it gives up after 5 s)."""
-    lease.phase(COMPILING)
+def _cancel_in(table, lease, run_dir, seen, phase) -> tuple[float, threading.Thread]:
+    """Enter ``phase`` and cancel the job; returns when, and a thread that records in ``seen``
+    when (s after that) the job is first recorded as dismissed, and the status of its results
+    then (it gives up after 5 s)."""
+    lease.phase(phase)
     start = time.monotonic()
     table.cancel(lease.job_id)
 
@@ -136,7 +137,7 @@ def test_a_cancel_whose_raise_is_cleared_silently_is_raised_again_and_ends_the_r
     table, case, lease, writer = _started_lease(tmp_path)
     seen, cleared = {}, 0
     try:
-        start, watcher = _cancel_while_compiling(table, lease, tmp_path / "run", seen)
+        start, watcher = _cancel_in(table, lease, tmp_path / "run", seen, BUILDING)
         while time.monotonic() - start < 3.0:
             try:
                 time.sleep(0.01)  # a Python phase that does not poll
@@ -158,7 +159,7 @@ def test_a_cancel_that_cannot_interrupt_c_code_ends_the_run_from_the_lease(tmp_p
     c_code = _c_code_for(3.0)
     seen = {}
     try:
-        start, watcher = _cancel_while_compiling(table, lease, tmp_path / "run", seen)
+        start, watcher = _cancel_in(table, lease, tmp_path / "run", seen, BUILDING)
         with pytest.raises(CancelRequested):
             try:
                 c_code()
@@ -197,7 +198,7 @@ def test_a_cancel_is_recorded_even_when_the_results_cannot_be_closed(tmp_path):
     lease.attach(Unclosable())
     seen = {}
     try:
-        start, watcher = _cancel_while_compiling(table, lease, tmp_path / "run", seen)
+        start, watcher = _cancel_in(table, lease, tmp_path / "run", seen, BUILDING)
         with pytest.raises(CancelRequested):
             while time.monotonic() - start < 3.0:
                 try:
@@ -210,3 +211,23 @@ def test_a_cancel_is_recorded_even_when_the_results_cannot_be_closed(tmp_path):
     finally:
         lease.close()
     assert seen.get("dismissed", 99.0) < 1.0, seen
+
+
+def test_a_cancel_while_compiling_sends_no_signal_ends_the_run_and_raises_at_the_next_compilation(tmp_path):
+    """While Numba compiles no signal is sent (a raise inside the compiler can land in one of
+    llvmlite's callbacks from C++, which then hands LLVM a null result: a worker crashed so): the
+    lease thread records the job and its results as dismissed within a second, and the cancel is
+    raised when the next compilation starts (runner.compile_phases reports each start)."""
+    table, case, lease, writer = _started_lease(tmp_path)
+    seen = {}
+    try:
+        start, watcher = _cancel_in(table, lease, tmp_path / "run", seen, COMPILING)
+        while time.monotonic() - start < 1.5:
+            time.sleep(0.01)  # compiling: nothing may be raised here
+        watcher.join()
+        with pytest.raises(CancelRequested):
+            lease.phase(COMPILING)  # the next compilation's start
+    finally:
+        lease.close()
+    assert seen.get("dismissed", 99.0) < 1.0 and seen["results"] == "dismissed", seen
+    assert store.open_run(tmp_path / "run").attrs["status"] == "dismissed"
