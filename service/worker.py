@@ -18,8 +18,8 @@ unwinds where it can:
   (a callback from C, code that clears the error) is raised again when the phase outlasts it by
   ``GRACE_S``;
 * compiling kernels: no signal. A raise inside the compiler can land in one of llvmlite's
-  callbacks from C++, which then hands LLVM a null result: a worker crashed so (SIGSEGV, CI of
-  2026-12-22). ``runner.compile_phases`` reports every compilation's start, and the cancel is
+  callbacks from C++, which then hands LLVM a null result (a worker crashed so, with SIGSEGV).
+  ``runner.compile_phases`` reports every compilation's start, and the cancel is
   raised there, in Python, before the next kernel's compilation begins.
 """
 
