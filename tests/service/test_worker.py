@@ -51,6 +51,7 @@ def test_infrastructure_failure_is_retried(tmp_path):
     assert done.status == "successful" and done.attempts == 2
 
 
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the drop this test makes
 def test_a_cancel_dropped_in_a_callback_from_c_is_raised_again(tmp_path):
     """libc's qsort calls back into Python while the model is built: the cancel's signal arrives
     during the callback, whose raise the interpreter drops. The cancel must still end the phase,
