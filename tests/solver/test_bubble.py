@@ -220,3 +220,18 @@ def test_several_bubbles_without_a_cavitation_cut_off_are_warned():
     assert not warned("bubble-pair-g1.66", coarse)
     assert not warned("bubble-single", coarse)
     assert not warned("bubble-pair-g1.66", {"model": "ode", "water.cavitation_pressure": None})
+
+
+def test_a_bubble_in_mie_grueneisen_water_with_a_cut_off_runs():
+    """Cut-off water keeps its law's sound speed (solver/eos.py, ``law``): with the 1 % floor that
+    the flat cut gave Mie-Grueneisen's numerical dp/drho, this run (the library bubble at 1.5 mm in
+    a far-field sphere, 0.2 ms) blew up within its first tens of microseconds."""
+    over = {"resolution.dx": 1.5e-3, "resolution.h_factor": 2.0, "environment.gravity": False, "time.t_end": 2.0e-4,
+            "domain.mirror_z": 0.0, "domain.shape": "sphere", "domain.radius": 0.06,
+            "gauges": [{"name": "g", "r": 0.03, "z": 0.0}], "water.eos": "mie-gruneisen",
+            "numerics.alpha_switch": True, "numerics.alpha_min": 0.005, "water.cavitation_pressure": 2339.0}
+    sink = MemorySink()
+    summary = run(build(cases.load("bubble-single", over)), sink)
+    assert summary["status"] == "successful", summary
+    t, p = sink.series("gauges", "pressure")
+    assert t[-1] >= 2.0e-4 * (1 - 1e-9) and np.all(np.isfinite(p))
