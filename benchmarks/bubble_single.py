@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 
 import cases
+from cases.schema import VAPOUR_PRESSURE
 import provenance
 import solver
 from solver import farfield, probes
@@ -80,8 +81,6 @@ SWITCHED = (("tait", DX, 0.0, 4), ("tait", 0.8e-3, 0.0, 4), ("mg", DX, 0.0, 4), 
             ("mg", 0.6e-3, 0.005, 4),
             # the spacing that holds the library bubble's volume (0.756 mm: 1.018 x, service.checks.fitting_spacing)
             ("tait", 0.756e-3, 0.005, 4), ("mg", 0.756e-3, 0.005, 4))
-# Pa, the vapour pressure of water at 20 C: water.cavitation_pressure of the runs labelled -cav
-P_VAPOUR = 2339.0
 # s: short against the collapse pulse at the gauge (~100-200 us), long against a step (~1 us)
 MEAN_WIDTH = 2.0e-5
 KM_WINDOW = 5.0e-6  # s, the fit window of the Keller-Miksis gauge's V'' (1 us samples)
@@ -106,7 +105,7 @@ def runs() -> dict[str, dict]:
         label = f"sphere-{dist}-{water}-sw{alpha_min:g}" + ("" if dx == DX else f"-{dx * 1e3:g}mm")
         out[label] = {"dx": dx, "treatment": "sphere", "distance": dist, "water": water, "alpha_min": alpha_min}
         if alpha_min and dist == 4 and dx != 0.6e-3:  # the same with the water cut off at its vapour pressure
-            out[f"{label}-cav"] = out[label] | {"cavitation": P_VAPOUR}
+            out[f"{label}-cav"] = out[label] | {"cavitation": VAPOUR_PRESSURE}
     return out
 
 

@@ -193,6 +193,10 @@ class Environment(_Strict):
     g: float = Field(9.81, ge=0.0, le=100.0, description="gravitational acceleration, m/s^2")
 
 
+# Pa, the vapour pressure of water at 20 C: the cavitation pressure the library's pair cases set.
+VAPOUR_PRESSURE = 2339.0
+
+
 class Water(_Strict):
     """Water equation of state (docs/method.md §8). ``auto``: Mie-Grueneisen when the scene has a
     charge (shock stage), Tait when it has gas bubbles (bubble stage)."""
@@ -206,8 +210,8 @@ class Water(_Strict):
     cavitation_pressure: float | None = Field(
         None, ge=-1.0e9, le=1.0e7,
         description="pressure at which water cavitates, Pa: the equation of state's pressure is cut off there "
-                    "(one-fluid cavitation model; 2339 Pa is the vapour pressure at 20 C); null (default) keeps the "
-                    "equation of state's tension (docs/method.md §8)")
+                    f"(one-fluid cavitation model; {VAPOUR_PRESSURE:g} Pa is the vapour pressure at 20 C); null "
+                    "(default) keeps the equation of state's tension (docs/method.md §8)")
 
 
 class Charge(_Strict):

@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass
 
 import cases
+from cases.schema import VAPOUR_PRESSURE
 
 # Wall seconds per output row of the fast tiers, an upper bound: benchmarks/tiers_table.txt has
 # the ODE tier write bubble-single's 4001 rows (benchmarks/tiers_tolerance.txt) in 0.04-0.06 s,
@@ -142,8 +143,8 @@ def model_warnings(model) -> list[str]:
     case = model.case
     if case.model == "sph" and len(case.bubbles) > 1 and case.water.cavitation_pressure is None:
         out.append("water.cavitation_pressure is not set: where bubbles merge and rebound the water can stand in "
-                   "deep tension and tear, and a library pair blew up so without it; both pair cases set 2339 Pa, "
-                   "the vapour pressure at 20 C (docs/method.md §8)")
+                   "deep tension and tear, and a library pair blew up so without it; both pair cases set "
+                   f"{VAPOUR_PRESSURE:g} Pa, the vapour pressure at 20 C (docs/method.md §8)")
     return out + _gauge_warnings(model)
 
 
@@ -223,10 +224,10 @@ def assess(case_json: dict, max_particles: int) -> dict:
                 if math.isfinite(steps):
                     estimate["n_particles"] = model.parts.n
                     estimate["steps"] = round(steps)
-                    stepping = cost.wall_time(model, steps, particles)  # None before the kernels are compiled here
-                    if stepping is not None:
-                        estimate["particle_steps_per_s"] = particles * steps / stepping
-                    estimate["wall_s"] = None if stepping is None else build_s + stepping
+                    stepping_s = cost.wall_time(model, steps, particles)  # None before the kernels are compiled here
+                    if stepping_s is not None:
+                        estimate["particle_steps_per_s"] = particles * steps / stepping_s
+                    estimate["wall_s"] = None if stepping_s is None else build_s + stepping_s
     return {"estimate": estimate, "errors": errors, "warnings": warnings}
 
 

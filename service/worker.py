@@ -112,14 +112,8 @@ class Lease:
                     self._end()
 
     def _signal(self) -> None:
-        """SIGUSR1 to the main thread while it builds the model, unless a raise is on its way
-        (again once the phase outlasts the last raise by ``GRACE_S``: that raise was lost)."""
-        if not (self._main and self._phase in SIGNALLED):
-            return
-        if self.interrupted and time.monotonic() - self._raised >= GRACE_S:
-            log.info("job %s: the cancel's raise was lost; raising again", self.job_id)
-            self.interrupted = False
-        if not self.interrupted:
+        """SIGUSR1 to the main thread while it builds the model and a raise is due."""
+        if self._main and self._phase in SIGNALLED and self._raise_due():
             signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
 
     def _end(self) -> None:
@@ -181,6 +175,11 @@ class Lease:
 
     # --- the main thread ----------------------------------------------------------------------
 
+    def _raise_due(self) -> bool:
+        """No CancelRequested on its way: none raised yet, or the phase has outlasted the last one
+        by ``GRACE_S`` (something swallowed it)."""
+        return not self.interrupted or time.monotonic() - self._raised >= GRACE_S
+
     def _interrupt(self) -> None:
         self.interrupted, self._raised = True, time.monotonic()
         if self.writer is not None:
@@ -188,7 +187,7 @@ class Lease:
         raise CancelRequested(f"run {self.job_id} cancelled")
 
     def _on_signal(self, signum, frame) -> None:
-        if self._phase in SIGNALLED and not self.interrupted:
+        if self._phase in SIGNALLED and self._raise_due():
             self._interrupt()
 
     def phase(self, text: str | None) -> None:
@@ -198,8 +197,8 @@ class Lease:
         if text is not None and text != self._shown:
             self._shown = text
             self._pending = {"fraction": 0.0, "t": 0.0, "wall_time": 0.0, "info": {"phase": text}}
-        if text is not None and self.cancel and (not self.interrupted or time.monotonic() - self._raised >= GRACE_S):
-            self._interrupt()  # (again where the last raise was lost)
+        if text is not None and self.cancel and self._raise_due():
+            self._interrupt()
 
     def attach(self, writer) -> None:
         """``runner.execute``'s ``attach``: the run's writer, dismissed at once if the run ended."""

@@ -111,8 +111,7 @@ def _gas_growth(model, area: np.ndarray) -> np.ndarray:
     n0 = float(np.count_nonzero(model.parts.bubble >= 0))
     if not vas.enabled:
         return np.zeros(area.shape)
-    splits = np.where(area >= vas.alpha_split, np.floor(np.log(np.maximum(area, 1.0) / vas.alpha_split) / math.log(4.0)) + 1.0,
-                      0.0)
+    splits = np.floor(np.log(np.maximum(area / vas.alpha_split, 0.25)) / math.log(4.0)) + 1.0  # 0 below alpha_split
     return n0 * (4.0**splits - 1.0)
 
 

@@ -43,6 +43,13 @@ BUBBLE_NUMERICS = {"numerics.viscosity": "delta", "numerics.alpha": 0.02, "numer
                    "numerics.alpha_min": 0.005}
 
 
+
+def _bubble_scene(water: str) -> str:
+    """The scene of the SPH bubble ladders, in ``water``."""
+    return ("bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field sphere of "
+            f"4 R_max, h = 2 dx, {water}, the library's viscosity, against Keller-Miksis of the same initial state at "
+            "c = 1480 m/s (carried to the case's bubble as given with its own lattice volume: notes)")
+
 @dataclass(frozen=True)
 class Ladder:
     """Measured error bands (low, high) in % per quantity at each resolution of one model."""
@@ -90,10 +97,7 @@ LADDERS = {
     # benchmarks/bubble_single.txt, sphere-4-tait-sw0.005, -0.8mm and -0.756mm, the KM c=1480 columns
     "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait-sw0.005, sphere-4-tait-sw0.005-0.8mm, "
                          "sphere-4-tait-sw0.005-0.756mm)",
-                         "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
-                         "sphere of 4 R_max, h = 2 dx, Tait water at its artificial c, the library's viscosity, "
-                         "against Keller-Miksis of the same initial state at c = 1480 m/s (carried to the case's bubble "
-                         "as given with its own lattice volume: notes)",
+                         _bubble_scene("Tait water at its artificial c"),
                          "particles per bubble radius", {
         3.06: {"max_radius_time": (-3.4, -3.4), "max_radius": (-4.1, -4.1), "collapse_time": (-2.2, -2.2),
                "min_radius": (13.8, 13.8)},
@@ -105,10 +109,7 @@ LADDERS = {
     # the same in Mie-Grueneisen water (c = 1480 m/s): sphere-4-mg-sw0.005, -0.8mm, -0.756mm, -0.6mm
     "sph-bubble-mg": Ladder("benchmarks/bubble_single.txt (sphere-4-mg-sw0.005, sphere-4-mg-sw0.005-0.8mm, "
                             "sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm)",
-                            "bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field "
-                            "sphere of 4 R_max, h = 2 dx, Mie-Grueneisen water (c = 1480 m/s), the library's viscosity, "
-                            "against Keller-Miksis of the same initial state at c = 1480 m/s (carried to the case's "
-                            "bubble as given with its own lattice volume: notes)",
+                            _bubble_scene("Mie-Grueneisen water (c = 1480 m/s)"),
                             "particles per bubble radius", {
         3.06: {"max_radius_time": (-2.9, -2.9), "max_radius": (-3.4, -3.4), "collapse_time": (-2.2, -2.2),
                "min_radius": (3.4, 3.4)},

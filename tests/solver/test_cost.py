@@ -145,8 +145,8 @@ def test_a_bubble_in_physical_water_gets_the_band_measured_in_physical_water():
 
 
 def test_the_particles_that_vas_adds_to_the_expanding_products_are_counted():
-    """The library charge at 5 per radius to 0.2 ms: its products split once (their area passes
-    alpha_split = 1.6 x the start's by ~0.04 ms), adding ~50 particles to the 2100. The estimated
+    """The library charge at 5 per radius to 0.2 ms: its products split once, as their area passes
+    alpha_split times the start's, adding a few per cent to the fluid particles. The estimated
     fluid particles of a mean step (solver.cost.stepping) against the run's: the particles VAS
     adds within half of the run's (the 1-D tier's products radius times the split), the mean
     within 3 % (where the start's count alone would already be within 3 %, the added ones are
