@@ -6,6 +6,7 @@
 ("empirical", "ode", "1d") a ``solver.tiers.TierModel``; ``run`` runs either.
 """
 
+from solver import kernel_cache  # noqa: F401  (first: sets Numba's cache folder before any kernel)
 from solver.build import build as _build_sph
 from solver.run import VERSION as __version__
 from solver.run import estimate, restore, run_sph
