@@ -1,9 +1,10 @@
-"""The bubble the lattice holds (docs/method.md §1): per spacing, the volume of the lattice cells
-inside the library bubbles (solver.build.bubble_volume_ratios) and the spacing that fits
-(service.checks.fitting_spacing); then, for bubble-single, Keller-Miksis at c = 1480 m/s (no
-gravity) started three ways from the lattice's volume, against the bubble as the case gives it:
-as built (the case's pressure in the lattice's volume), on the case's adiabat with its gas mass
-(p_g0 (V / V_d)^gamma), and at the pressure that gives the case's R_max.
+"""The bubble the lattice holds (docs/method.md §1): per spacing, the volume of the cells that
+start the library bubbles' gas (solver.build.GasCells, the cells nearest the centre that fit the
+sphere's volume) against the rule before it (the cells whose centres lie inside R: GasCells.ball
+at R^2), and the spacing that fits (service.checks.fitting_spacing); the worst equivalent-radius
+offset of either rule per band of R/dx over random spacings; and Keller-Miksis at c = 1480 m/s
+(no gravity) started from either rule's volume at the case's pressure, against the bubble as
+the case gives it.
 
     .venv/bin/python benchmarks/bubble_lattice.py > benchmarks/bubble_lattice.txt
 """
@@ -13,18 +14,31 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.optimize import brentq
 
 import cases
 import provenance
 from service.checks import BUBBLE_RADIUS_WARN, fitting_spacing
 from solver import probes
-from solver.build import bubble_volume_ratios
+from solver.build import GasCells
 from solver.tiers import scene_of
 from solver.tiers.bubble_ode import solve
 
 SPACINGS = (1.0e-3, 0.98e-3, 0.8e-3, 0.756e-3, 0.6e-3, 0.5e-3)
 QUANTITIES = ("t_max", "R_max", "t_min", "R_min", "p_gas")
+BANDS = (2, 3, 4, 5, 6, 8, 10, 15, 20)  # R/dx band edges
+SAMPLES = 600
+
+
+def ratios(case, dx: float) -> tuple[list[float], list[float]]:
+    """(GasCells' volume, the centres-inside-R volume) over the sphere's, per bubble."""
+    cells = [GasCells(case, b, dx) for b in case.bubbles]
+    v0 = [4.0 / 3.0 * np.pi * b.radius**3 for b in case.bubbles]
+    return ([c.volume / v for c, v in zip(cells, v0)],
+            [c.ball(b.radius**2)[1] / v for c, b, v in zip(cells, case.bubbles, v0)])
+
+
+def offset(ratio: float) -> float:
+    return 100.0 * (ratio ** (1.0 / 3.0) - 1.0)
 
 
 def cycle(scene, times):
@@ -35,36 +49,43 @@ def cycle(scene, times):
 
 def main() -> None:
     print(provenance.line())
-    print("lattice volume / sphere volume per bubble (equivalent radius offset), and the spacing that fits")
+    print("volume of the gas's lattice cells / sphere volume per bubble (equivalent radius offset); "
+          "in brackets the cells whose centres lie inside R (the rule before)")
     for name in ("bubble-single", "bubble-pair-g1.66", "bubble-pair-g3.01"):
         case = cases.load(name)
-        cells = "  ".join(f"{dx * 1e3:g} mm {bubble_volume_ratios(case, dx)[0]:.3f} "
-                          f"({100 * (bubble_volume_ratios(case, dx)[0] ** (1 / 3) - 1):+.1f} %)" for dx in SPACINGS)
+        cells = "  ".join(f"{dx * 1e3:g} mm {new[0]:.3f} ({old[0]:.3f})"
+                          for dx in SPACINGS for new, old in [ratios(case, dx)])
         dx = case.resolution.dx
-        own = [v ** (1 / 3) - 1 for v in bubble_volume_ratios(case, dx)]
+        own = [offset(v) for v in ratios(case, dx)[0]]
         fit = fitting_spacing(case, dx)  # (the coarsest below dx)
         print(f"  {name:<18} {cells}; library dx {dx * 1e3:g} mm ("
-              + ", ".join(f"{100 * d:+.1f} %" for d in own) + ")"
-              + ("" if max(map(abs, own)) <= BUBBLE_RADIUS_WARN else f", fitting {fit and fit * 1e3:.4g} mm"))
-    case = cases.load("bubble-single", {"environment.gravity": False, "model": "ode"})
-    base = dataclasses.replace(scene_of(case), c=1480.0)
+              + ", ".join(f"{d:+.2f} %" for d in own) + ")"
+              + ("" if max(map(abs, own)) <= 100 * BUBBLE_RADIUS_WARN else f", fitting {fit and fit * 1e3:.4g} mm"))
+
+    case = cases.load("bubble-single")
+    r0 = case.bubbles[0].radius
+    n = np.random.default_rng(3).uniform(BANDS[0], BANDS[-1], SAMPLES)
+    worst = {}
+    for k in n:
+        new, old = ratios(case, r0 / k)
+        band = max(e for e in BANDS if e <= k)
+        w = worst.setdefault(band, [0.0, 0.0, 0])
+        w[0], w[1], w[2] = max(w[0], abs(offset(new[0]))), max(w[1], abs(offset(old[0]))), w[2] + 1
+    print(f"\nbubble-single (R0 = {r0 * 1e3:g} mm), {SAMPLES} random spacings: worst |R_eq / R0 - 1| % per band of R0/dx")
+    print("  R0/dx      n   gas cells   centres inside R")
+    for a, b in zip(BANDS, BANDS[1:]):
+        w = worst[a]
+        print(f"  {a:>2}-{b:<4} {w[2]:>5}   {w[0]:9.2f}   {w[1]:9.2f}")
+
+    base = dataclasses.replace(scene_of(cases.load("bubble-single", {"environment.gravity": False, "model": "ode"})), c=1480.0)
     times = np.arange(0.0, 4.0e-3, 1.0e-6)
     given = cycle(base, times)
-    r0, p0, gamma = base.radius[0], base.pressure[0], base.gamma[0]
-    print("\nbubble-single, Keller-Miksis at 1480 m/s from the lattice's volume, % against the bubble as given "
-          f"({', '.join(QUANTITIES)})")
+    print("\nbubble-single, Keller-Miksis at 1480 m/s from the lattice's volume at the case's pressure, % against the "
+          f"bubble as given ({', '.join(QUANTITIES)})")
     for dx in (1.0e-3, 0.8e-3, 0.756e-3, 0.6e-3):
-        ratio = bubble_volume_ratios(cases.load("bubble-single"), dx)[0]
-        start = dataclasses.replace(base, radius=np.array([r0 * ratio ** (1 / 3)]))
-
-        def at(p):
-            return dataclasses.replace(start, pressure=np.array([p]))
-
-        p_rmax = brentq(lambda p: cycle(at(p), times)["R_max"] - given["R_max"], 0.3 * p0, 2.0 * p0, xtol=1e-4 * p0)
-        for label, scene in (("as built", start), ("on the adiabat", at(p0 * ratio ** -gamma)),
-                             (f"p for R_max ({p_rmax / p0:.3f} p_g0)", at(p_rmax))):
-            got = cycle(scene, times)
-            print(f"  {dx * 1e3:g} mm ({ratio:.3f} x) {label:<26} "
+        for label, ratio in zip(("gas cells", "centres inside R"), ratios(case, dx)):
+            got = cycle(dataclasses.replace(base, radius=np.array([r0 * ratio[0] ** (1 / 3)])), times)
+            print(f"  {dx * 1e3:g} mm {label:<17} ({ratio[0]:.3f} x) "
                   + " ".join(f"{100 * (got[q] / given[q] - 1):+6.2f}" for q in QUANTITIES))
 
 

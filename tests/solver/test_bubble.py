@@ -42,8 +42,6 @@ def test_initial_state_is_hydrostatic_with_the_bubble_gas_at_its_pressure():
         gas = P.bubble == k
         assert gas.sum() > 0
         assert np.allclose(P.p[gas], b.pressure, rtol=1e-12) and np.allclose(P.rho[gas], b.density, rtol=1e-15)
-        inside = np.hypot(P.r, P.z - b.z) < b.radius
-        assert np.array_equal(gas, inside), "gas particles are exactly the lattice points inside the sphere"
 
 
 def test_bubble_history_rows_per_bubble_and_total():
@@ -177,32 +175,51 @@ def test_pair_runs_through_contact_and_the_first_collapse():
     assert np.isfinite(cyc["t_min"]) and cyc["t_min"] < t[-1], cyc
 
 
+def _recorded_volume_ratio(model):
+    """The initial gas volume the bubble rows record (sum m/rho over both halves), over 4/3 pi R0^3."""
+    rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
+    return rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
+
+
+def test_the_gas_starts_in_the_bubbles_volume_at_any_spacing():
+    """The gas takes the lattice cells nearest the centre as long as they fit the sphere's volume
+    (solver.build.GasCells), so that a user's own R/dx does not change the bubble: at R/dx >= 4
+    the equivalent radius is within service.checks.BUBBLE_RADIUS_WARN of R (the cells whose centres
+    lie inside R missed by up to 5 % there, 7.7 % at R/dx 3-4), and the gas is compact: no cell of
+    it further than R + 1.5 dx from the centre, no water cell nearer than R - 1.5 dx. The built
+    model's recorded volume is the ratio it reports."""
+    from service.checks import BUBBLE_RADIUS_WARN
+    from solver.build import bubble_volume_ratios
+
+    rng = np.random.default_rng(12)
+    for n in rng.uniform(4.0, 20.0, 60):
+        case = cases.load("bubble-single", {"resolution.dx": 3.06e-3 / n})
+        ratio = bubble_volume_ratios(case, 3.06e-3 / n)[0]
+        assert abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (n, ratio)
+    for dx in (1.0e-3, 7.0e-4):  # R/dx 3.06 and 4.37
+        model = build(cases.load("bubble-single", {"resolution.dx": dx}))
+        assert math.isclose(model.info["bubble_volume_ratio"][0], _recorded_volume_ratio(model), rel_tol=1e-9)
+        b, p = model.case.bubbles[0], model.parts
+        d = np.hypot(p.r, p.z - b.z)
+        assert d[p.bubble == 0].max() < b.radius + 1.5 * dx and d[p.bubble < 0].min() > b.radius - 1.5 * dx
+
+
 def test_a_bubble_the_lattice_misses_is_warned():
-    """The gas takes the case's density and pressure in the lattice cells inside the bubble, whose
-    volume is the sphere's only as dx -> 0: at the library's R0 = 3.06 mm it is 1.15 x at dx =
-    1 mm and 0.97 x at 0.6 mm. The built model's ratio is the recorded initial volume (the bubble
-    rows, sum m/rho over both halves) over 4/3 pi R0^3, and a run whose equivalent radius is
-    more than service.checks.BUBBLE_RADIUS_WARN off is warned (R_max and the period scale with it)."""
+    """Below R/dx ~ 3 the cells are too coarse to hold the sphere's volume within 1 % in radius:
+    a run whose equivalent radius is more than service.checks.BUBBLE_RADIUS_WARN off is warned
+    (R_max and the period scale with it), naming a finer spacing that fits; a model built there
+    holds the bubble within 1 % in radius."""
     from service.checks import BUBBLE_RADIUS_WARN, model_warnings
 
-    def recorded(model):  # the initial gas volume the bubble rows record, over the sphere's
-        rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
-        return rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
-
-    for dx in (1.0e-3, 6.0e-4):
-        model = build(cases.load("bubble-single", {"resolution.dx": dx}))
-        ratio = recorded(model)
-        assert math.isclose(model.info["bubble_volume_ratio"][0], ratio, rel_tol=1e-9)
-        warned = any(w.startswith("bubbles.0: the lattice") for w in model_warnings(model))
-        assert warned == (abs(ratio ** (1 / 3) - 1) > BUBBLE_RADIUS_WARN), (dx, ratio)
-    assert warned is False and ratio < 1.0  # 0.6 mm: within 1 %
-    # the warning at 1 mm names a finer spacing that fits: a model built there holds the bubble
-    # within 1 % in radius
-    [warning] = [w for w in model_warnings(build(cases.load("bubble-single", {"resolution.dx": 1.0e-3})))
-                 if w.startswith("bubbles.0")]
+    coarse = build(cases.load("bubble-single", {"resolution.dx": 2.0e-3}))
+    ratio = _recorded_volume_ratio(coarse)
+    assert abs(ratio ** (1 / 3) - 1) > BUBBLE_RADIUS_WARN
+    [warning] = [w for w in model_warnings(coarse) if w.startswith("bubbles.0")]
     dx = float(warning.split("resolution.dx = ")[1].split(" m")[0])
-    ratio = recorded(build(cases.load("bubble-single", {"resolution.dx": dx})))
-    assert 8.0e-4 <= dx < 1.0e-3 and abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (dx, ratio)
+    ratio = _recorded_volume_ratio(build(cases.load("bubble-single", {"resolution.dx": dx})))
+    assert 1.6e-3 <= dx < 2.0e-3 and abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (dx, ratio)
+    assert not [w for w in model_warnings(build(cases.load("bubble-single", {"resolution.dx": 1.0e-3})))
+                if w.startswith("bubbles.0")]
 
 
 def test_several_bubbles_without_a_cavitation_cut_off_are_warned():
