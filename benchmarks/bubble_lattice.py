@@ -1,6 +1,6 @@
 """The bubble the lattice holds (docs/method.md §1): per spacing, the volume of the cells that
-start the library bubbles' gas (solver.build.GasCells, the cells nearest the centre that fit the
-sphere's volume) against the rule before it (the cells whose centres lie inside R: GasCells.ball
+start the library bubbles' gas (solver.build.GasCells, the lattice ball nearest the sphere's
+volume) against the rule before it (the cells whose centres lie inside R: GasCells.ball
 at R^2), and the spacing that fits (service.checks.fitting_spacing); the worst equivalent-radius
 offset of either rule per band of R/dx over random spacings; and Keller-Miksis at c = 1480 m/s
 (no gravity) started from either rule's volume at the case's pressure, against the bubble as
@@ -49,12 +49,12 @@ def cycle(scene, times):
 
 def main() -> None:
     print(provenance.line())
-    print("volume of the gas's lattice cells / sphere volume per bubble (equivalent radius offset); "
+    print("volume of the gas's lattice ball / sphere volume per bubble (equivalent radius offset); "
           "in brackets the cells whose centres lie inside R (the rule before)")
     for name in ("bubble-single", "bubble-pair-g1.66", "bubble-pair-g3.01"):
         case = cases.load(name)
         cells = "  ".join(f"{dx * 1e3:g} mm {new[0]:.3f} ({old[0]:.3f})"
-                          for dx in SPACINGS for new, old in [ratios(case, dx)])
+                          for dx in SPACINGS for new, old in [ratios(cases.load(name, {"resolution.dx": dx}), dx)])
         dx = case.resolution.dx
         own = [offset(v) for v in ratios(case, dx)[0]]
         fit = fitting_spacing(case, dx)  # (the coarsest below dx)
@@ -67,15 +67,15 @@ def main() -> None:
     n = np.random.default_rng(3).uniform(BANDS[0], BANDS[-1], SAMPLES)
     worst = {}
     for k in n:
-        new, old = ratios(case, r0 / k)
+        new, old = ratios(cases.load("bubble-single", {"resolution.dx": r0 / k}), r0 / k)
         band = max(e for e in BANDS if e <= k)
         w = worst.setdefault(band, [0.0, 0.0, 0])
         w[0], w[1], w[2] = max(w[0], abs(offset(new[0]))), max(w[1], abs(offset(old[0]))), w[2] + 1
     print(f"\nbubble-single (R0 = {r0 * 1e3:g} mm), {SAMPLES} random spacings: worst |R_eq / R0 - 1| % per band of R0/dx")
-    print("  R0/dx      n   gas cells   centres inside R")
+    print("  R0/dx      n   nearest ball   centres inside R")
     for a, b in zip(BANDS, BANDS[1:]):
         w = worst[a]
-        print(f"  {a:>2}-{b:<4} {w[2]:>5}   {w[0]:9.2f}   {w[1]:9.2f}")
+        print(f"  {a:>2}-{b:<4} {w[2]:>5}   {w[0]:12.2f}   {w[1]:16.2f}")
 
     base = dataclasses.replace(scene_of(cases.load("bubble-single", {"environment.gravity": False, "model": "ode"})), c=1480.0)
     times = np.arange(0.0, 4.0e-3, 1.0e-6)
@@ -83,7 +83,7 @@ def main() -> None:
     print("\nbubble-single, Keller-Miksis at 1480 m/s from the lattice's volume at the case's pressure, % against the "
           f"bubble as given ({', '.join(QUANTITIES)})")
     for dx in (1.0e-3, 0.8e-3, 0.756e-3, 0.6e-3):
-        for label, ratio in zip(("gas cells", "centres inside R"), ratios(case, dx)):
+        for label, ratio in zip(("nearest ball", "centres inside R"), ratios(cases.load("bubble-single", {"resolution.dx": dx}), dx)):
             got = cycle(dataclasses.replace(base, radius=np.array([r0 * ratio[0] ** (1 / 3)])), times)
             print(f"  {dx * 1e3:g} mm {label:<17} ({ratio[0]:.3f} x) "
                   + " ".join(f"{100 * (got[q] / given[q] - 1):+6.2f}" for q in QUANTITIES))

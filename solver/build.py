@@ -11,8 +11,8 @@
   m = 2 pi rho r dx^2 (docs/method.md §1); water at the hydrostatic pressure (with gravity) or the
   ambient pressure at the charge depth (without), its density from the inverse EOS; TNT products at
   e0 and the density that makes the discrete charge mass exact (instantaneous constant-volume
-  detonation, p ~ 8.4 GPa at rho0); gas at (rho_g0, p_g0) in the cells that hold its sphere's
-  volume (``GasCells``).
+  detonation, p ~ 8.4 GPa at rho0); gas at (rho_g0, p_g0) in the lattice ball nearest its
+  sphere's volume (``GasCells``).
 * A symmetry plane halves the simulated scene; totals (mass, energy, bubble volume) are reported
   for the whole scene (``info["symmetry_factor"]`` = 2).
 """
@@ -161,7 +161,7 @@ def _fluid_lattice(case, dx, r_max, z_min, z_max):
 
 def _bodies(case, r, z, index, dx):
     """(material, body) of each particle: the charges' products where their spheres hold the
-    particle's centre, the bubbles' gas in the lattice cells of their volume (``GasCells``),
+    particle's centre, the bubbles' gas in the lattice ball of their volume (``GasCells``),
     water elsewhere (body -1)."""
     mat = np.full(r.shape[0], index["water"], np.int64)
     bubble = np.full(r.shape[0], -1, np.int64)
@@ -187,48 +187,27 @@ def bubble_volume_ratios(case, dx: float) -> list[float]:
 
 
 class GasCells:
-    """The lattice cells that start a bubble's gas: those nearest its centre, taken in order of
-    their distance as long as they fit, so that their volume sum 2 pi r dx^2 is the sphere's
-    4/3 pi R^3 to within a fraction of the smallest cell near its surface for any R/dx, and the
-    gas at the case's density and pressure holds the case's mass and energy (the centres inside
-    R held 0.94-1.21 x at R/dx 3-5: docs/method.md §1). The ball is the cells of squared
-    distance s below the last s at which the ball's volume V(s) stays below the sphere's, counted
-    row by row (the first n cells of a row, r_i = (i + 1/2) dx, hold pi n^2 dx^3), so a volume
-    costs one operation per row (solver.accuracy and service.checks ask it of candidate spacings
-    down to a micrometre); then each cell of the shell one dx outside the ball (the next SHELL
-    cells of each row at most), nearest first, joins where it fits below the sphere's volume, and at last the smallest of the others if it leaves
-    the volume nearer."""
-
-    SHELL = 3
+    """The lattice cells that start a bubble's gas: the lattice ball (every cell whose centre is
+    nearer than some d) whose volume sum 2 pi r dx^2 is nearest the sphere's 4/3 pi R^3, the gas
+    taking the case's density and pressure in it (docs/method.md §1). The ball of the centres
+    inside R is one of the candidates, so the start is never further from the case's volume than
+    that rule, and it stays a whole ball (cells tied in distance join together). The two balls
+    around the sphere's volume are found by bisection on d^2, counted row by row (the first n
+    cells of a row, r_i = (i + 1/2) dx, hold pi n^2 dx^3), so a volume costs one operation per
+    row (solver.accuracy and service.checks ask it of candidate spacings down to a micrometre)."""
 
     def __init__(self, case, b, dx: float):
         _, z_min, z_max, _, z_m, _ = extents(case, dx)
         reach = 2.0 * b.radius + 3.0 * dx
         nz = int(round((z_max - z_min) / dx))
         self.rows = np.arange(max(int((b.z - reach - z_min) / dx), 0), min(int((b.z + reach - z_min) / dx) + 1, nz))
-        self.z_min, self.dx, self.b_z = z_min, dx, b.z
+        self.z_min, self.dx = z_min, dx
         self.dz2 = (z_min + (self.rows + 0.5) * dx - b.z) ** 2
         self.sym = 1.0 if math.isnan(z_m) else 2.0
         v0 = 4.0 / 3.0 * np.pi * b.radius**3
-        s_ball = _turn(lambda s: self.ball(s)[1] > v0, 0.0, (2.0 * b.radius + 2.0 * dx) ** 2)[0]
-        self.n, volume = self.ball(s_ball)
-        i = self.n[:, None] + np.arange(self.SHELL)[None, :]
-        j = np.broadcast_to(np.arange(self.rows.shape[0])[:, None], i.shape)
-        s = ((i + 0.5) * dx) ** 2 + self.dz2[:, None]
-        order = np.argsort(s.ravel(), kind="stable")
-        order = order[s.ravel()[order] < (math.sqrt(s_ball) + dx) ** 2]  # the shell one dx thick
-        cell = 2.0 * np.pi * (i.ravel()[order] + 0.5) * dx**3 * self.sym
-        take = np.zeros(order.shape[0], bool)
-        for k in range(order.shape[0]):  # a few cells per row, not per particle
-            if volume + cell[k] <= v0:
-                take[k], volume = True, volume + cell[k]
-        over = np.flatnonzero(~take)
-        if over.size:  # the one cell that overshoots least, if it leaves the volume nearer
-            k = over[np.argmin(cell[over])]
-            if volume + cell[k] - v0 < v0 - volume:
-                take[k], volume = True, volume + cell[k]
-        self.extra_i, self.extra_j = i.ravel()[order][take], self.rows[j.ravel()[order][take]]
-        self.volume = float(volume)
+        below, above = _turn(lambda s: self.ball(s)[1] > v0, 0.0, (2.0 * b.radius + 2.0 * dx) ** 2)
+        (n_lo, v_lo), (n_hi, v_hi) = self.ball(below), self.ball(above)
+        self.n, self.volume = (n_lo, v_lo) if v_lo > 0.0 and v0 - v_lo <= v_hi - v0 else (n_hi, v_hi)
 
     def ball(self, s: float) -> tuple[np.ndarray, float]:
         """(cells per row with ((i + 1/2) dx)^2 + dz^2 < s, their volume)."""
@@ -249,8 +228,7 @@ class GasCells:
         near = (row >= 0) & (row < self.rows.shape[0])
         out = np.zeros(r.shape[0], bool)
         out[near] = i[near] < self.n[row[near]]
-        width = 1 << 32  # one integer per cell (i, j), j < 2^32
-        return out | np.isin(i * width + j, self.extra_i * width + self.extra_j)
+        return out
 
 
 def _turn(pred, lo: float, hi: float) -> tuple[float, float]:

@@ -181,27 +181,26 @@ def _recorded_volume_ratio(model):
     return rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
 
 
-def test_the_gas_starts_in_the_bubbles_volume_at_any_spacing():
-    """The gas takes the lattice cells nearest the centre as long as they fit the sphere's volume
-    (solver.build.GasCells), so that a user's own R/dx does not change the bubble: at R/dx >= 4
-    the equivalent radius is within service.checks.BUBBLE_RADIUS_WARN of R (the cells whose centres
-    lie inside R missed by up to 5 % there, 7.7 % at R/dx 3-4), and the gas is compact: no cell of
-    it further than R + 1.5 dx from the centre, no water cell nearer than R - 1.5 dx. The built
-    model's recorded volume is the ratio it reports."""
-    from service.checks import BUBBLE_RADIUS_WARN
-    from solver.build import bubble_volume_ratios
-
-    rng = np.random.default_rng(12)
-    for n in rng.uniform(4.0, 20.0, 60):
-        case = cases.load("bubble-single", {"resolution.dx": 3.06e-3 / n})
-        ratio = bubble_volume_ratios(case, 3.06e-3 / n)[0]
-        assert abs(ratio ** (1 / 3) - 1) <= BUBBLE_RADIUS_WARN, (n, ratio)
-    for dx in (1.0e-3, 7.0e-4):  # R/dx 3.06 and 4.37
-        model = build(cases.load("bubble-single", {"resolution.dx": dx}))
-        assert math.isclose(model.info["bubble_volume_ratio"][0], _recorded_volume_ratio(model), rel_tol=1e-9)
-        b, p = model.case.bubbles[0], model.parts
-        d = np.hypot(p.r, p.z - b.z)
-        assert d[p.bubble == 0].max() < b.radius + 1.5 * dx and d[p.bubble < 0].min() > b.radius - 1.5 * dx
+def test_the_gas_is_the_lattice_ball_nearest_the_bubbles_volume():
+    """The gas starts in a whole lattice ball (every cell nearer the centre than its farthest gas
+    cell is gas) whose volume is never further from the sphere's than that of the cells whose
+    centres lie inside R, counted here on the built lattice, and nearer at some spacings (0.8 mm:
+    1.206 x before); the built model's recorded volume is the ratio it reports."""
+    nearer = 0
+    for dx in np.linspace(6.0e-4, 1.2e-3, 13):
+        for over in ({}, {"domain.mirror_z": 0.0, "environment.gravity": False}):
+            model = build(cases.load("bubble-single", {"resolution.dx": dx, **over}))
+            b, p, sym = model.case.bubbles[0], model.parts, model.info["symmetry_factor"]
+            v0 = 4.0 / 3.0 * math.pi * b.radius ** 3
+            d = np.hypot(p.r, p.z - b.z)
+            gas = p.bubble == 0
+            assert d[gas].max() < d[~gas].min(), dx
+            ratio = _recorded_volume_ratio(model)
+            assert math.isclose(model.info["bubble_volume_ratio"][0], ratio, rel_tol=1e-9)
+            inside_r = sym * np.sum(2.0 * math.pi * p.r[d < b.radius] * dx * dx) / v0
+            assert abs(ratio - 1.0) <= abs(inside_r - 1.0) + 1e-12, (dx, ratio, inside_r)
+            nearer += abs(ratio - 1.0) < abs(inside_r - 1.0) - 0.01
+    assert nearer >= 5
 
 
 def test_a_bubble_the_lattice_misses_is_warned():
