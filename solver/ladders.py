@@ -13,13 +13,15 @@ with its source, the scene it was measured on and what the resolution counts. Er
 * Empirical tier: the Zamyshlyaev-Yakovlev peak against the same converged 1-D peak at those
   distances (shock_convergence.txt).
 * SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1,
-  0.8 and 0.756 mm = R0/3.06, R0/3.83 and R0/4.05, h = 2 dx, far-field sphere of 4 R_max, no gravity, Tait water
-  at its artificial sound speed, the library's compression-switched viscosity) against
+  0.8 and 0.756 mm = R0/3.06, R0/3.83 and R0/4.05; at the first two the range over spacings
+  within 5 %, whose lattice balls differ: benchmarks/bubble_start_shape.txt; h = 2 dx, far-field
+  sphere of 4 R_max, no gravity, Tait water at its artificial sound speed, the library's compression-switched viscosity) against
   Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
   first collapse time, R_min; carried to the bubble as the case gives it with the case's own
   lattice volume of the bubble (``solver.accuracy``); the same rows in Mie-Grueneisen water
-  (sphere-4-mg-sw0.005, at dx 1, 0.8, 0.756 and 0.6 mm = R0/5.1).
+  (sphere-4-mg-sw0.005, at dx 1, 0.8, 0.756 and 0.6 mm = R0/5.1; one lattice ball each, so
+  without the start-shape range the Tait rows show).
 """
 
 from __future__ import annotations
@@ -94,15 +96,17 @@ LADDERS = {
         n: {"peak_pressure": tuple(sorted((100.0 * (a / 132.13 - 1.0), 100.0 * (b / 50.84 - 1.0))))}
         for n, a, b in ((25, 116.761, 44.401), (50, 123.291, 47.040), (100, 127.103, 48.640), (200, 129.328, 49.577),
                         (400, 130.567, 50.114), (800, 131.288, 50.412), (1600, 131.668, 50.580))}),
-    # benchmarks/bubble_single.txt, sphere-4-tait-sw0.005, -0.8mm and -0.756mm, the KM c=1480 columns
-    "sph-bubble": Ladder("benchmarks/bubble_single.txt (sphere-4-tait-sw0.005, sphere-4-tait-sw0.005-0.8mm, "
-                         "sphere-4-tait-sw0.005-0.756mm)",
+    # benchmarks/bubble_start_shape.txt's ranges at R0/dx ~ 3.06 and ~ 3.83 (over the lattice balls of
+    # spacings within 5 %: bubble_single.txt's sphere-4-tait-sw0.005 and -0.8mm rows among them) and
+    # bubble_single.txt's -0.756mm row, the KM c=1480 columns
+    "sph-bubble": Ladder("benchmarks/bubble_start_shape.txt (ranges over the start's lattice ball), "
+                         "benchmarks/bubble_single.txt (sphere-4-tait-sw0.005-0.756mm)",
                          _bubble_scene("Tait water at its artificial c"),
                          "particles per bubble radius", {
-        3.06: {"max_radius_time": (-3.4, -3.4), "max_radius": (-4.1, -4.1), "collapse_time": (-2.2, -2.2),
-               "min_radius": (13.8, 13.8)},
-        3.83: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.5, -1.5),
-               "min_radius": (11.3, 11.3)},
+        3.06: {"max_radius_time": (-3.4, -3.2), "max_radius": (-4.1, -4.1), "collapse_time": (-3.0, -2.2),
+               "min_radius": (13.3, 20.1)},
+        3.83: {"max_radius_time": (-3.0, -2.9), "max_radius": (-3.4, -3.3), "collapse_time": (-2.3, -1.7),
+               "min_radius": (12.5, 16.3)},
         4.05: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.3, -1.3),
                "min_radius": (11.7, 11.7)},
     }),
@@ -113,8 +117,8 @@ LADDERS = {
                             "particles per bubble radius", {
         3.06: {"max_radius_time": (-2.9, -2.9), "max_radius": (-3.4, -3.4), "collapse_time": (-2.2, -2.2),
                "min_radius": (3.4, 3.4)},
-        3.83: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.8, -1.8),
-               "min_radius": (9.5, 9.5)},
+        3.83: {"max_radius_time": (-2.2, -2.2), "max_radius": (-2.5, -2.5), "collapse_time": (-1.2, -1.2),
+               "min_radius": (6.7, 6.7)},
         4.05: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.3, -1.3),
                "min_radius": (9.1, 9.1)},
         5.1: {"max_radius_time": (-1.7, -1.7), "max_radius": (-1.5, -1.5), "collapse_time": (-1.0, -1.0),
