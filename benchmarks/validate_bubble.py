@@ -99,7 +99,7 @@ def markdown(rows: list[dict]) -> list[str]:
          "plane a mirror) through its first cycle. Each cell: the error against Keller–Miksis of the bubble as the "
          "case gives it at the physical c = 1480 m/s (what a user gets), then in square brackets against "
          "Keller–Miksis of the run's own initial state at 1480 m/s (the gas starts in the lattice ball nearest "
-         "the sphere's volume, `solver.build.GasCells`; in the rows run before 2026-12-22 in the cells inside R0; "
+         "the sphere's volume, `solver.build.GasCells`; in the rows run before commit 0fe62da in the cells inside R0; "
          "0.94–1.21 × the sphere's at these spacings: each row's R(0) in benchmarks/bubble_single.txt), and in round brackets at the run's own sound speed (the model-consistent "
          "comparison; Tait water runs at the artificial 566 m/s). SPH rows from `benchmarks/bubble_single.py` (labels: far-field "
          "treatment, distance in R_max, water, dx when not 1 mm, `-aX` the viscosity α, `-swN` the compression "
