@@ -204,7 +204,7 @@ def test_the_gas_is_the_lattice_ball_nearest_the_bubbles_volume():
 
 
 def test_a_bubble_the_lattice_misses_is_warned():
-    """Below R/dx ~ 3 the cells are too coarse to hold the sphere's volume within 1 % in radius:
+    """Where no lattice ball holds the sphere's volume within 1 % in radius (at 2 mm, R/dx 1.5):
     a run whose equivalent radius is more than service.checks.BUBBLE_RADIUS_WARN off is warned
     (R_max and the period scale with it), naming a finer spacing that fits; a model built there
     holds the bubble within 1 % in radius."""
