@@ -1,6 +1,9 @@
 """First-run time of the README demo with an empty Numba cache, and where the compilation goes.
 
-    python benchmarks/cold_start.py [--baseline REV] [--reps N]
+    python benchmarks/cold_start.py [--baseline REV] [--reps N] [--opt 3,2,1,0]
+
+With ``--opt 3,2,1,0`` the same cold/warm pairs at each of Numba's LLVM optimisation levels
+(NUMBA_OPT), alternating, to see how much of the compilation is LLVM's.
 
 The demo is ``axisph run shock-tnt-8.3kg --set resolution.particles_per_radius=5 --set
 domain.size=auto`` (README "Two commands"). Each repetition runs it twice in fresh processes
@@ -32,10 +35,11 @@ DEMO = ["run", "shock-tnt-8.3kg", "--quiet", "--overwrite", "--set", "resolution
         "--set", "domain.size=auto"]
 
 
-def demo(tree: Path, cache: Path) -> float:
-    """Wall time of one demo run in a fresh process of ``tree`` with ``cache`` as Numba's cache."""
+def demo(tree: Path, cache: Path, extra: dict) -> float:
+    """Wall time of one demo run in a fresh process of ``tree`` with ``cache`` as Numba's cache and
+    the ``extra`` environment."""
     with tempfile.TemporaryDirectory() as out:
-        env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_CACHE_DIR": str(cache)}
+        env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_CACHE_DIR": str(cache), **extra}
         cmd = [sys.executable, "-c", "import sys; from service.cli import main; sys.exit(main(sys.argv[1:]))",
                *DEMO, "--out", out]
         t0 = time.perf_counter()
@@ -43,14 +47,14 @@ def demo(tree: Path, cache: Path) -> float:
         return time.perf_counter() - t0
 
 
-def compare(trees: dict[str, Path], reps: int) -> None:
+def compare(trees: dict[str, tuple[Path, dict]], reps: int) -> None:
     rows: dict[str, list[tuple[float, float]]] = {k: [] for k in trees}
     labels = list(trees)
     for rep in range(reps):
         for label in (labels if rep % 2 == 0 else labels[::-1]):
             with tempfile.TemporaryDirectory() as cache:
-                cold = demo(trees[label], Path(cache))
-                warm = demo(trees[label], Path(cache))
+                cold = demo(trees[label][0], Path(cache), trees[label][1])
+                warm = demo(trees[label][0], Path(cache), trees[label][1])
             rows[label].append((cold, warm))
             print(f"  rep {rep} {label:8s} cold {cold:6.1f} s  warm {warm:6.1f} s  compile ~ {cold - warm:6.1f} s",
                   flush=True)
@@ -103,6 +107,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--baseline", help="a commit to compare with, run side by side")
     ap.add_argument("--reps", type=int, default=2)
+    ap.add_argument("--opt", help="comma-separated NUMBA_OPT levels to compare (this tree only), e.g. 3,2,1,0")
     ap.add_argument("--per-function", action="store_true", help=argparse.SUPPRESS)  # the child of the last part
     args = ap.parse_args(argv)
     if args.per_function:
@@ -110,13 +115,16 @@ def main(argv=None) -> None:
     import provenance
 
     print(f"README demo with an empty Numba cache; {provenance.line()}")
-    trees = {"this": ROOT}
+    trees = {"this": (ROOT, {})}
+    if args.opt:
+        trees = {f"opt {k}": (ROOT, {"NUMBA_OPT": k}) for k in args.opt.split(",")}
+        return compare(trees, args.reps)
     if args.baseline:
         base = Path(tempfile.gettempdir()) / f"axisph-baseline-{args.baseline}"
         if not base.exists():
             subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(base), args.baseline],
                            check=True, capture_output=True)
-        trees = {"baseline": base, **trees}
+        trees = {"baseline": (base, {}), **trees}
     compare(trees, args.reps)
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_CACHE_DIR": cache}
