@@ -19,7 +19,7 @@ import cases
 import provenance
 from service.checks import BUBBLE_RADIUS_WARN, fitting_spacing
 from solver import probes
-from solver.build import GasCells
+from solver.build import GasCells, spacing
 from solver.tiers import scene_of
 from solver.tiers.bubble_ode import solve
 
@@ -29,12 +29,10 @@ BANDS = (2, 3, 4, 5, 6, 8, 10, 15, 20)  # R/dx band edges
 SAMPLES = 600
 
 
-def ratios(case, dx: float) -> tuple[list[float], list[float]]:
-    """(GasCells' volume, the centres-inside-R volume) over the sphere's, per bubble."""
-    cells = [GasCells(case, b, dx) for b in case.bubbles]
-    v0 = [4.0 / 3.0 * np.pi * b.radius**3 for b in case.bubbles]
-    return ([c.volume / v for c, v in zip(cells, v0)],
-            [c.ball(b.radius**2)[1] / v for c, b, v in zip(cells, case.bubbles, v0)])
+def ratios(case) -> tuple[list[float], list[float]]:
+    """(GasCells' volume, the centres-inside-R volume) over the sphere's, per bubble, at the case's spacing."""
+    cells = [GasCells(case, b, spacing(case)) for b in case.bubbles]
+    return ([c.ratio for c in cells], [c.ball(b.radius**2)[1] / c.sphere for c, b in zip(cells, case.bubbles)])
 
 
 def offset(ratio: float) -> float:
@@ -54,9 +52,9 @@ def main() -> None:
     for name in ("bubble-single", "bubble-pair-g1.66", "bubble-pair-g3.01"):
         case = cases.load(name)
         cells = "  ".join(f"{dx * 1e3:g} mm {new[0]:.3f} ({old[0]:.3f})"
-                          for dx in SPACINGS for new, old in [ratios(cases.load(name, {"resolution.dx": dx}), dx)])
+                          for dx in SPACINGS for new, old in [ratios(cases.load(name, {"resolution.dx": dx}))])
         dx = case.resolution.dx
-        own = [offset(v) for v in ratios(case, dx)[0]]
+        own = [offset(v) for v in ratios(case)[0]]
         fit = fitting_spacing(case, dx)  # (the coarsest below dx)
         print(f"  {name:<18} {cells}; library dx {dx * 1e3:g} mm ("
               + ", ".join(f"{d:+.2f} %" for d in own) + ")"
@@ -67,7 +65,7 @@ def main() -> None:
     n = np.random.default_rng(3).uniform(BANDS[0], BANDS[-1], SAMPLES)
     worst = {}
     for k in n:
-        new, old = ratios(cases.load("bubble-single", {"resolution.dx": r0 / k}), r0 / k)
+        new, old = ratios(cases.load("bubble-single", {"resolution.dx": r0 / k}))
         band = max(e for e in BANDS if e <= k)
         w = worst.setdefault(band, [0.0, 0.0, 0])
         w[0], w[1], w[2] = max(w[0], abs(offset(new[0]))), max(w[1], abs(offset(old[0]))), w[2] + 1
@@ -83,7 +81,7 @@ def main() -> None:
     print("\nbubble-single, Keller-Miksis at 1480 m/s from the lattice's volume at the case's pressure, % against the "
           f"bubble as given ({', '.join(QUANTITIES)})")
     for dx in (1.0e-3, 0.8e-3, 0.756e-3, 0.6e-3):
-        for label, ratio in zip(("nearest ball", "centres inside R"), ratios(cases.load("bubble-single", {"resolution.dx": dx}), dx)):
+        for label, ratio in zip(("nearest ball", "centres inside R"), ratios(cases.load("bubble-single", {"resolution.dx": dx}))):
             got = cycle(dataclasses.replace(base, radius=np.array([r0 * ratio[0] ** (1 / 3)])), times)
             print(f"  {dx * 1e3:g} mm {label:<17} ({ratio[0]:.3f} x) "
                   + " ".join(f"{100 * (got[q] / given[q] - 1):+6.2f}" for q in QUANTITIES))

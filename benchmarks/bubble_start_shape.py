@@ -17,10 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
-
-import numpy as np
 
 import bubble_single
 import cases
@@ -49,7 +46,7 @@ def ball(dx: float) -> tuple[list[int], float]:
     case = cases.load("bubble-single", bubble_single.overrides(bubble_single.runs()[LABEL]) | {"resolution.dx": dx})
     b = case.bubbles[0]
     cells = GasCells(case, b, dx)
-    return [int(n) for n in cells.n if n > 0], cells.volume / (4.0 / 3.0 * math.pi * b.radius**3)
+    return [int(n) for n in cells.n if n > 0], cells.ratio
 
 
 def report() -> None:
@@ -90,5 +87,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    np.seterr(all="ignore")
     main()

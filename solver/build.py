@@ -94,7 +94,8 @@ def build(case) -> Model:
     r_max, z_min, z_max, width, z_m, walls = extents(case, dx)
     kinds, pars, index = materials(case, p_ref)
     r, z, sphere = _fluid_lattice(case, dx, r_max, z_min, z_max)
-    mat, bubble = _bodies(case, r, z, index, dx)
+    gas = [GasCells(case, b, dx) for b in case.bubbles]
+    mat, bubble = _bodies(case, r, z, index, dx, gas)
     rho, e = _initial_state(case, r, z, mat, bubble, dx, z_m, kinds, pars, index, p_ref, gravity)
     n = r.shape[0]
     m = 2.0 * np.pi * rho * r * dx * dx
@@ -112,7 +113,7 @@ def build(case) -> Model:
         "n_fluid": int(n),
         "n_wall": int(wr.shape[0]),
         "charge_density": [float(rho[bubble == k][0]) for k in range(len(case.charges))],
-        "bubble_volume_ratio": bubble_volume_ratios(case, dx),
+        "bubble_volume_ratio": [g.ratio for g in gas],
         "symmetry_factor": 1.0 if math.isnan(z_m) else 2.0,
         "water_eos": "tait" if kinds[index["water"]] == eos.TAIT else "mie-gruneisen",
         "integrator": case.integrator(),
@@ -159,9 +160,9 @@ def _fluid_lattice(case, dx, r_max, z_min, z_max):
     return r[inside], z[inside], sphere
 
 
-def _bodies(case, r, z, index, dx):
+def _bodies(case, r, z, index, dx, gas):
     """(material, body) of each particle: the charges' products where their spheres hold the
-    particle's centre, the bubbles' gas in the lattice ball of their volume (``GasCells``),
+    particle's centre, the bubbles' gas in their cells ``gas`` (``GasCells``),
     water elsewhere (body -1)."""
     mat = np.full(r.shape[0], index["water"], np.int64)
     bubble = np.full(r.shape[0], -1, np.int64)
@@ -169,8 +170,8 @@ def _bodies(case, r, z, index, dx):
         inside = r**2 + (z - c.z) ** 2 < charge_radius(c.mass) ** 2
         mat[inside] = index["jwl"]
         bubble[inside] = k
-    for k, b in enumerate(case.bubbles):
-        inside = GasCells(case, b, dx).holds(r, z)
+    for k, cells in enumerate(gas):
+        inside = cells.holds(r, z)
         mat[inside] = index["bubbles"][k]
         bubble[inside] = k
     if not np.any(bubble >= 0):
@@ -183,7 +184,7 @@ def _bodies(case, r, z, index, dx):
 def bubble_volume_ratios(case, dx: float) -> list[float]:
     """V_d / (4/3 pi R^3) per bubble: the volume of the lattice cells that hold its gas
     (``GasCells``; both halves with a symmetry plane) over its sphere's."""
-    return [GasCells(case, b, dx).volume / (4.0 / 3.0 * np.pi * b.radius**3) for b in case.bubbles]
+    return [GasCells(case, b, dx).ratio for b in case.bubbles]
 
 
 class GasCells:
@@ -208,6 +209,8 @@ class GasCells:
         below, above = _turn(lambda s: self.ball(s)[1] > v0, 0.0, (2.0 * b.radius + 2.0 * dx) ** 2)
         (n_lo, v_lo), (n_hi, v_hi) = self.ball(below), self.ball(above)
         self.n, self.volume = (n_lo, v_lo) if v_lo > 0.0 and v0 - v_lo <= v_hi - v0 else (n_hi, v_hi)
+        self.sphere = v0
+        self.ratio = self.volume / v0  # the start's volume over the sphere's
 
     def ball(self, s: float) -> tuple[np.ndarray, float]:
         """(cells per row with ((i + 1/2) dx)^2 + dz^2 < s, their volume)."""

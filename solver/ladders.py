@@ -15,7 +15,8 @@ with its source, the scene it was measured on and what the resolution counts. Er
 * SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1,
   0.8 and 0.756 mm = R0/3.06, R0/3.83 and R0/4.05; at the first two the range over spacings
   within 5 %, whose lattice balls differ: benchmarks/bubble_start_shape.txt; h = 2 dx, far-field
-  sphere of 4 R_max, no gravity, Tait water at its artificial sound speed, the library's compression-switched viscosity) against
+  sphere of 4 R_max, no gravity, Tait water at its artificial sound speed, the library's
+  compression-switched viscosity) against
   Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
   first collapse time, R_min; carried to the bubble as the case gives it with the case's own
@@ -45,12 +46,12 @@ BUBBLE_NUMERICS = {"numerics.viscosity": "delta", "numerics.alpha": 0.02, "numer
                    "numerics.alpha_min": 0.005}
 
 
-
 def _bubble_scene(water: str) -> str:
     """The scene of the SPH bubble ladders, in ``water``."""
     return ("bubble-single (p_g0/p_inf 44, gamma 1.25, gas 10 kg/m^3) without gravity in a far-field sphere of "
             f"4 R_max, h = 2 dx, {water}, the library's viscosity, against Keller-Miksis of the same initial state at "
             "c = 1480 m/s (carried to the case's bubble as given with its own lattice volume: notes)")
+
 
 @dataclass(frozen=True)
 class Ladder:
