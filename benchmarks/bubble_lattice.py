@@ -32,7 +32,7 @@ SAMPLES = 600
 def ratios(case) -> tuple[list[float], list[float]]:
     """(GasCells' volume, the centres-inside-R volume) over the sphere's, per bubble, at the case's spacing."""
     cells = [GasCells(case, b, spacing(case)) for b in case.bubbles]
-    return ([c.ratio for c in cells], [c.ball(b.radius**2)[1] / c.sphere for c, b in zip(cells, case.bubbles)])
+    return ([c.ratio for c in cells], [c.ball((b.radius / c.dx) ** 2)[1] / c.sphere for c, b in zip(cells, case.bubbles)])
 
 
 def offset(ratio: float) -> float:

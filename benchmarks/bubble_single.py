@@ -185,6 +185,8 @@ def run(label: str, spec: dict, extra: dict) -> dict:
     model = solver.build(case)
     times = np.arange(0.0, T_END + 0.5e-6, 1.0e-6)
     c_model = model.sponge["c"]
+    gas_z = model.parts.z[model.parts.bubble == 0]
+    gas_rows = [int(n) for n in np.unique(np.round(gas_z / model.dx, 6), return_counts=True)[1]]  # from the lowest row up
     refs = {"physical": keller_miksis(scene_of_model(model), C_PHYSICAL, times),
             "model": keller_miksis(scene_of_model(model), c_model, times)}
     sink = MemorySink()
@@ -201,7 +203,8 @@ def run(label: str, spec: dict, extra: dict) -> dict:
     _, pmean = sink.series("bubbles", "pressure_mean")
     tg, pg = sink.series("gauges", "pressure")
     R = (3.0 * vol[:, -1] / (4.0 * np.pi)) ** (1.0 / 3.0)
-    return {"label": label, **spec, "alpha": case.numerics.alpha, "ran": provenance.record(), "c": c_model, "n0": model.info["n_fluid"], "n": model.parts.n, "steps": model.step,
+    return {"label": label, **spec, "alpha": case.numerics.alpha, "ran": provenance.record(), "c": c_model, "n0": model.info["n_fluid"], "gas_rows": gas_rows,
+            "volume_ratio": model.info["bubble_volume_ratio"][0], "n": model.parts.n, "steps": model.step,
             "t_reached": model.t, "wall": wall, "status": status, "split": model.counters["n_split"],
             "merge": model.counters["n_merge"], "sph": measure(t, R, pmax[:, -1], pmean[:, -1], tg, pg[:, 0]),
             "refs": refs, "series": {"t": t, "R": R, "pmax": pmax[:, -1], "pmean": pmean[:, -1], "tg": tg, "pg": pg[:, 0]}}

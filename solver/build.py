@@ -188,40 +188,57 @@ def bubble_volume_ratios(case, dx: float) -> list[float]:
 
 
 class GasCells:
-    """The lattice cells that start a bubble's gas: the lattice ball (every cell whose centre is
-    nearer than some d) whose volume sum 2 pi r dx^2 is nearest the sphere's 4/3 pi R^3, the gas
-    taking the case's density and pressure in it (docs/method.md §1). The ball of the centres
-    inside R is one of the candidates, so the start is never further from the case's volume than
-    that rule, and it stays a whole ball (cells tied in distance join together). The two balls
-    around the sphere's volume are found by bisection on d^2, counted row by row (the first n
-    cells of a row, r_i = (i + 1/2) dx, hold pi n^2 dx^3), so a volume costs one operation per
-    row (solver.accuracy and service.checks ask it of candidate spacings down to a micrometre)."""
+    """The lattice cells that start a bubble's gas: the cells nearest its centre whose volume sum
+    2 pi r dx^2 is nearest the sphere's 4/3 pi R^3, the gas taking the case's density and pressure
+    in them (docs/method.md §1). Every cell strictly nearer the centre than the farthest gas cell
+    is gas; of the cells tied at that distance, those nearest the axis join first (the smallest
+    volumes, so the finest steps), the lower row first where two rows tie.
+    The ball of the centres inside R is one of the candidates, so the start is never further from
+    the case's volume than that rule. The whole balls either side of the sphere's volume are found
+    by bisection on d^2, counted row by row (the first n cells of a row, r_i = (i + 1/2) dx, hold
+    pi n^2 dx^3), so a volume costs one operation per row (solver.accuracy and service.checks ask
+    it of candidate spacings down to a micrometre). Distances are in cells, with the centre's
+    offset from the rows snapped to 1/SNAP of a cell: every d^2 is an exact binary fraction, so
+    ties are exact and the cells do not depend on the last bits of dx."""
+
+    SNAP = 1024  # the centre's position in cells is a multiple of 1/SNAP (exact squares below 2^53)
 
     def __init__(self, case, b, dx: float):
         _, z_min, z_max, _, z_m, _ = extents(case, dx)
-        reach = 2.0 * b.radius + 3.0 * dx
+        reach = 2.0 * b.radius / dx + 3.0  # in cells
         nz = int(round((z_max - z_min) / dx))
-        self.rows = np.arange(max(int((b.z - reach - z_min) / dx), 0), min(int((b.z + reach - z_min) / dx) + 1, nz))
+        centre = round((b.z - z_min) / dx * self.SNAP) / self.SNAP  # in cells from z_min
+        self.rows = np.arange(max(math.floor(centre - reach), 0), min(math.ceil(centre + reach) + 1, nz))
         self.z_min, self.dx = z_min, dx
-        self.dz2 = (z_min + (self.rows + 0.5) * dx - b.z) ** 2
+        self.dz2 = (self.rows + 0.5 - centre) ** 2  # in cells^2, exact
         self.sym = 1.0 if math.isnan(z_m) else 2.0
         v0 = 4.0 / 3.0 * np.pi * b.radius**3
-        below, above = _turn(lambda s: self.ball(s)[1] > v0, 0.0, (2.0 * b.radius + 2.0 * dx) ** 2)
-        (n_lo, v_lo), (n_hi, v_hi) = self.ball(below), self.ball(above)
-        self.n, self.volume = (n_lo, v_lo) if v_lo > 0.0 and v0 - v_lo <= v_hi - v0 else (n_hi, v_hi)
+        below, above = _turn(lambda s: self.ball(s)[1] > v0, 0.0, (2.0 * b.radius / dx + 2.0) ** 2)
+        (n_lo, v_lo), (n_hi, _) = self.ball(below), self.ball(above)
+        # the cells at the one distance between the balls (a row's next cell, n_lo), by column, then row
+        tied = np.flatnonzero(n_hi > n_lo)
+        tied = tied[np.lexsort((tied, n_lo[tied]))]
+        grown = np.cumsum(np.pi * (2.0 * n_lo[tied] + 1.0)) * dx**3 * self.sym
+        volumes = v_lo + np.concatenate(([0.0], grown))  # with the first 0, 1, ... of them
+        k = int(np.searchsorted(volumes, v0))
+        if k > 0 and volumes[k - 1] > 0.0 and v0 - volumes[k - 1] <= volumes[k] - v0:
+            k -= 1
+        self.n = n_lo.copy()
+        self.n[tied[:k]] += 1
+        self.volume = float(volumes[k])
         self.sphere = v0
         self.ratio = self.volume / v0  # the start's volume over the sphere's
 
     def ball(self, s: float) -> tuple[np.ndarray, float]:
-        """(cells per row with ((i + 1/2) dx)^2 + dz^2 < s, their volume)."""
-        dx, dz2 = self.dx, self.dz2
+        """(cells per row with (i + 1/2)^2 + dz^2 < s, s and dz in cells; their volume)."""
+        dz2 = self.dz2
 
         def inside(i):
-            return ((i + 0.5) * dx) ** 2 + dz2 < s
+            return (i + 0.5) ** 2 + dz2 < s
 
-        n = np.maximum(np.ceil(np.sqrt(np.maximum(s - dz2, 0.0)) / dx - 0.5), 0.0)
+        n = np.maximum(np.ceil(np.sqrt(np.maximum(s - dz2, 0.0)) - 0.5), 0.0)
         n = (n + inside(n) - ((n > 0) & ~inside(n - 1))).astype(np.int64)
-        return n, float(np.sum(np.pi * n.astype(float) ** 2 * dx**3)) * self.sym
+        return n, float(np.sum(np.pi * n.astype(float) ** 2)) * self.dx**3 * self.sym
 
     def holds(self, r: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Whether each lattice particle at (r, z) is one of the gas cells, by its lattice indices."""

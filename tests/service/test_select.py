@@ -122,11 +122,14 @@ def test_a_target_nothing_meets_is_refused_naming_the_quantity_and_the_best_band
 def test_a_bubble_target_picks_the_ode_where_its_band_holds_and_the_measured_sph_where_not():
     chosen, record = _pick("bubble-single", **{"accuracy.collapse_time": 0.035})
     assert chosen.model == "ode" and 0.0 < -record["band"]["collapse_time"]["low"] < 1.0  # Keller-Miksis against Gilmore
-    # bubble-single's gravity (zeta 1.3e-3) leaves the ODE's R_min unbanded: the SPH's measured band picks
-    # (+13.8 % at R0/dx = 3.06 against the run's own initial state, and +4.8 % in radius from the
-    # lattice's bubble volume there: +19.3 % against the bubble as given; 15 % is refused)
-    chosen, record = _pick("bubble-single", **{"accuracy.min_radius": 0.20})
+    # bubble-single's gravity (zeta 1.3e-3) leaves the ODE's R_min unbanded: the SPH's measured band
+    # (carried to this case's lattice bubble volume) picks its coarsest level where that band meets the
+    # target, and a finer one where the target lies just inside the coarsest's worst error
     level = next(iter(ladders.LADDERS["sph-bubble"].levels))
+    coarsest = _worst(accuracy.band(cases.load("bubble-single", {"resolution.particles_per_radius": level})), "min_radius")
+    _, record_finer = _pick("bubble-single", **{"accuracy.min_radius": (coarsest - 0.2) / 100})
+    assert record_finer["resolution"] > level
+    chosen, record = _pick("bubble-single", **{"accuracy.min_radius": (coarsest + 0.2) / 100})
     assert (chosen.model, record["resolution"]) == ("sph", pytest.approx(level))
     offset = bubble_volume_ratios(chosen, spacing(chosen))[0] ** (1 / 3)
     measured = ladders.LADDERS["sph-bubble"].levels[level]["min_radius"][0]

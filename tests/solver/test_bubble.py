@@ -182,10 +182,10 @@ def _recorded_volume_ratio(model):
 
 
 def test_the_gas_is_the_lattice_ball_nearest_the_bubbles_volume():
-    """The gas starts in a whole lattice ball (every cell nearer the centre than its farthest gas
-    cell is gas) whose volume is never further from the sphere's than that of the cells whose
-    centres lie inside R, counted here on the built lattice, and nearer at some spacings (0.8 mm:
-    1.206 x before); the built model's recorded volume is the ratio it reports."""
+    """The gas starts in the cells nearest its centre (every cell nearer than its farthest gas cell
+    is gas; at that distance, ties) whose volume is never further from the sphere's than that of the
+    cells whose centres lie inside R, counted here on the built lattice, and nearer at some
+    spacings (0.8 mm: 1.206 x before); the built model's recorded volume is the ratio it reports."""
     nearer = 0
     for dx in np.linspace(6.0e-4, 1.2e-3, 13):
         for over in ({}, {"domain.mirror_z": 0.0, "environment.gravity": False}):
@@ -194,13 +194,39 @@ def test_the_gas_is_the_lattice_ball_nearest_the_bubbles_volume():
             v0 = 4.0 / 3.0 * math.pi * b.radius ** 3
             d = np.hypot(p.r, p.z - b.z)
             gas = p.bubble == 0
-            assert d[gas].max() < d[~gas].min(), dx
+            assert d[gas].max() <= d[~gas].min() * (1.0 + 1e-9), dx
             ratio = _recorded_volume_ratio(model)
             assert math.isclose(model.info["bubble_volume_ratio"][0], ratio, rel_tol=1e-9)
             inside_r = sym * np.sum(2.0 * math.pi * p.r[d < b.radius] * dx * dx) / v0
             assert abs(ratio - 1.0) <= abs(inside_r - 1.0) + 1e-12, (dx, ratio, inside_r)
             nearer += abs(ratio - 1.0) < abs(inside_r - 1.0) - 0.01
     assert nearer >= 5
+
+
+def test_the_gas_cells_do_not_depend_on_the_last_bits_of_dx():
+    """Cells tied in distance are tied exactly (lattice units, the centre snapped to 1/1024 of a
+    cell), and of a tie those nearest the axis join first: spacings a few units in the last place
+    apart start the same cells (the rule before gave up to eight shapes within 6 ulp of 1 mm), and
+    the tied cells that are gas are the first of their tie by column, then row."""
+    from solver.build import GasCells
+
+    for over in ({}, {"domain.mirror_z": 0.0, "environment.gravity": False}):
+        for base in (1.0e-3, 8.0e-4, 7.56e-4, 6.0e-4):
+            shapes = set()
+            for k in range(-6, 7):
+                dx = base * (1.0 + k * 2.0 ** -50)
+                case = cases.load("bubble-single", {"resolution.dx": dx, **over})
+                shapes.add(tuple(int(n) for n in GasCells(case, case.bubbles[0], dx).n if n))
+            assert len(shapes) == 1, (base, over, shapes)
+            model = build(cases.load("bubble-single", {"resolution.dx": base, **over}))
+            b, p = model.case.bubbles[0], model.parts
+            i = np.rint(p.r / base - 0.5)  # columns
+            d2 = np.round((i + 0.5) ** 2 + (p.z - b.z) ** 2 / base**2, 6)
+            gas = p.bubble == 0
+            tie = d2 == d2[gas].max()
+            order = np.lexsort((p.z[tie], i[tie]))
+            taken = gas[tie][order]
+            assert not np.any(taken[1:] & ~taken[:-1]), (base, over)  # gas first, then water
 
 
 def test_a_bubble_the_lattice_misses_is_warned():
