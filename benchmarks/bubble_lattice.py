@@ -1,7 +1,7 @@
 """The bubble the lattice holds (docs/method.md §1): per spacing, the volume of the cells that
-start the library bubbles' gas (solver.build.GasCells, the lattice ball nearest the sphere's
-volume) against the rule before it (the cells whose centres lie inside R: GasCells.ball
-at R^2), and the spacing that fits (service.checks.fitting_spacing); the worst equivalent-radius
+start the library bubbles' gas (solver.build.GasCells, the cells nearest the centre whose volume
+is nearest the sphere's, ties split by rule) against the rule before it (the cells whose centres
+lie inside R: GasCells.ball at (R/dx)^2), and the spacing that fits (service.checks.fitting_spacing); the worst equivalent-radius
 offset of either rule per band of R/dx over random spacings; and Keller-Miksis at c = 1480 m/s
 (no gravity) started from either rule's volume at the case's pressure, against the bubble as
 the case gives it.
@@ -47,7 +47,7 @@ def cycle(scene, times):
 
 def main() -> None:
     print(provenance.line())
-    print("volume of the gas's lattice ball / sphere volume per bubble (equivalent radius offset); "
+    print("volume of the gas's cells / sphere volume per bubble (equivalent radius offset); "
           "in brackets the cells whose centres lie inside R (the rule before)")
     for name in ("bubble-single", "bubble-pair-g1.66", "bubble-pair-g3.01"):
         case = cases.load(name)
@@ -70,7 +70,7 @@ def main() -> None:
         w = worst.setdefault(band, [0.0, 0.0, 0])
         w[0], w[1], w[2] = max(w[0], abs(offset(new[0]))), max(w[1], abs(offset(old[0]))), w[2] + 1
     print(f"\nbubble-single (R0 = {r0 * 1e3:g} mm), {SAMPLES} random spacings: worst |R_eq / R0 - 1| % per band of R0/dx")
-    print("  R0/dx      n   nearest ball   centres inside R")
+    print("  R0/dx      n  nearest cells   centres inside R")
     for a, b in zip(BANDS, BANDS[1:]):
         w = worst[a]
         print(f"  {a:>2}-{b:<4} {w[2]:>5}   {w[0]:12.2f}   {w[1]:16.2f}")
@@ -81,7 +81,7 @@ def main() -> None:
     print("\nbubble-single, Keller-Miksis at 1480 m/s from the lattice's volume at the case's pressure, % against the "
           f"bubble as given ({', '.join(QUANTITIES)})")
     for dx in (1.0e-3, 0.8e-3, 0.756e-3, 0.6e-3):
-        for label, ratio in zip(("nearest ball", "centres inside R"), ratios(cases.load("bubble-single", {"resolution.dx": dx}))):
+        for label, ratio in zip(("nearest cells", "centres inside R"), ratios(cases.load("bubble-single", {"resolution.dx": dx}))):
             got = cycle(dataclasses.replace(base, radius=np.array([r0 * ratio[0] ** (1 / 3)])), times)
             print(f"  {dx * 1e3:g} mm {label:<17} ({ratio[0]:.3f} x) "
                   + " ".join(f"{100 * (got[q] / given[q] - 1):+6.2f}" for q in QUANTITIES))

@@ -11,8 +11,8 @@
   m = 2 pi rho r dx^2 (docs/method.md §1); water at the hydrostatic pressure (with gravity) or the
   ambient pressure at the charge depth (without), its density from the inverse EOS; TNT products at
   e0 and the density that makes the discrete charge mass exact (instantaneous constant-volume
-  detonation, p ~ 8.4 GPa at rho0); gas at (rho_g0, p_g0) in the lattice ball nearest its
-  sphere's volume (``GasCells``).
+  detonation, p ~ 8.4 GPa at rho0); gas at (rho_g0, p_g0) in the cells nearest its centre whose
+  volume is nearest its sphere's (``GasCells``).
 * A symmetry plane halves the simulated scene; totals (mass, energy, bubble volume) are reported
   for the whole scene (``info["symmetry_factor"]`` = 2).
 """

@@ -14,15 +14,15 @@ with its source, the scene it was measured on and what the resolution counts. Er
   distances (shock_convergence.txt).
 * SPH bubble: benchmarks/bubble_single.txt's sphere-4-tait-sw0.005 rows (bubble-single at dx 1,
   0.8 and 0.756 mm = R0/3.06, R0/3.83 and R0/4.05; at the first two the range over spacings
-  within 5 %, whose lattice balls differ: benchmarks/bubble_start_shape.txt; h = 2 dx, far-field
+  within 5 %, whose lattice cells differ: benchmarks/bubble_start_shape.txt; h = 2 dx, far-field
   sphere of 4 R_max, no gravity, Tait water at its artificial sound speed, the library's
   compression-switched viscosity) against
   Keller-Miksis of the same initial state in physical water (c = 1480 m/s; issue 12: the reported
   error is against physical water, which the artificial c costs most of): t(R_max), R_max, the
   first collapse time, R_min; carried to the bubble as the case gives it with the case's own
   lattice volume of the bubble (``solver.accuracy``); the same rows in Mie-Grueneisen water
-  (sphere-4-mg-sw0.005, at dx 1, 0.8, 0.756 and 0.6 mm = R0/5.1; one lattice ball each, so
-  without the start-shape range the Tait rows show).
+  (sphere-4-mg-sw0.005, at dx 1, 0.8, 0.756 and 0.6 mm = R0/5.1; at the first two the range
+  over two lattice starts, bubble_start_shape.txt; one start each at the others).
 """
 
 from __future__ import annotations
@@ -97,29 +97,31 @@ LADDERS = {
         n: {"peak_pressure": tuple(sorted((100.0 * (a / 132.13 - 1.0), 100.0 * (b / 50.84 - 1.0))))}
         for n, a, b in ((25, 116.761, 44.401), (50, 123.291, 47.040), (100, 127.103, 48.640), (200, 129.328, 49.577),
                         (400, 130.567, 50.114), (800, 131.288, 50.412), (1600, 131.668, 50.580))}),
-    # benchmarks/bubble_start_shape.txt's ranges at R0/dx ~ 3.06 and ~ 3.83 (over the lattice balls of
+    # benchmarks/bubble_start_shape.txt's ranges at R0/dx ~ 3.06 and ~ 3.83 (over the lattice cells of
     # spacings within 5 %: bubble_single.txt's sphere-4-tait-sw0.005 and -0.8mm rows among them) and
     # bubble_single.txt's -0.756mm row, the KM c=1480 columns
-    "sph-bubble": Ladder("benchmarks/bubble_start_shape.txt (ranges over the start's lattice ball), "
+    "sph-bubble": Ladder("benchmarks/bubble_start_shape.txt (ranges over the start's lattice cells), "
                          "benchmarks/bubble_single.txt (sphere-4-tait-sw0.005-0.756mm)",
                          _bubble_scene("Tait water at its artificial c"),
                          "particles per bubble radius", {
-        3.06: {"max_radius_time": (-3.4, -3.2), "max_radius": (-4.1, -4.1), "collapse_time": (-3.0, -2.2),
-               "min_radius": (13.3, 20.1)},
-        3.83: {"max_radius_time": (-3.0, -2.9), "max_radius": (-3.4, -3.3), "collapse_time": (-2.3, -1.7),
+        3.06: {"max_radius_time": (-3.4, -3.1), "max_radius": (-4.1, -4.0), "collapse_time": (-3.0, -1.9),
+               "min_radius": (12.2, 20.1)},
+        3.83: {"max_radius_time": (-3.0, -2.8), "max_radius": (-3.4, -3.3), "collapse_time": (-2.3, -1.7),
                "min_radius": (12.5, 16.3)},
         4.05: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.3, -1.3),
                "min_radius": (11.7, 11.7)},
     }),
-    # the same in Mie-Grueneisen water (c = 1480 m/s): sphere-4-mg-sw0.005, -0.8mm, -0.756mm, -0.6mm
-    "sph-bubble-mg": Ladder("benchmarks/bubble_single.txt (sphere-4-mg-sw0.005, sphere-4-mg-sw0.005-0.8mm, "
-                            "sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm)",
+    # the same in Mie-Grueneisen water (c = 1480 m/s): bubble_start_shape.txt's ranges at R0/dx 3.06
+    # and 3.83 (two lattice starts each: bubble_single.txt's sphere-4-mg-sw0.005 and -0.8mm rows and
+    # the current rule's), bubble_single.txt's -0.756mm and -0.6mm rows
+    "sph-bubble-mg": Ladder("benchmarks/bubble_start_shape.txt (ranges over the start's lattice cells), "
+                            "benchmarks/bubble_single.txt (sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm)",
                             _bubble_scene("Mie-Grueneisen water (c = 1480 m/s)"),
                             "particles per bubble radius", {
-        3.06: {"max_radius_time": (-2.9, -2.9), "max_radius": (-3.4, -3.4), "collapse_time": (-2.2, -2.2),
-               "min_radius": (3.4, 3.4)},
-        3.83: {"max_radius_time": (-2.2, -2.2), "max_radius": (-2.5, -2.5), "collapse_time": (-1.2, -1.2),
-               "min_radius": (6.7, 6.7)},
+        3.06: {"max_radius_time": (-2.9, -2.6), "max_radius": (-3.4, -3.3), "collapse_time": (-2.3, -2.2),
+               "min_radius": (3.4, 13.0)},
+        3.83: {"max_radius_time": (-2.2, -2.0), "max_radius": (-2.5, -2.2), "collapse_time": (-1.2, -1.2),
+               "min_radius": (5.7, 6.7)},
         4.05: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.3, -1.3),
                "min_radius": (9.1, 9.1)},
         5.1: {"max_radius_time": (-1.7, -1.7), "max_radius": (-1.5, -1.5), "collapse_time": (-1.0, -1.0),
