@@ -42,10 +42,10 @@ from numba import njit, prange
 from solver import eos, probes
 
 # Fit window of the spherical boundary's volume derivatives, s: long against the period of the
-# volume sum's step-to-step noise (split/merge, particle noise), which a window of 20 us passed to
-# the boundary's V'' and fed back as a pressure ringing of the whole sphere at ~25 us periods
-# that grew through the cycle (benchmarks/bubble_single.txt); short against the collapse (its
-# pressure pulse at 2 R_max lasts ~100-200 us) and the cycle (ms).
+# volume sum's step-to-step noise (split/merge, particle noise), which a shorter window passes to
+# the boundary's V'' and feeds back as a ringing of the whole sphere (docs/method.md §7, §8;
+# benchmarks/bubble_reflection.txt: shorter windows do not remove the sphere's reflection of the
+# collapse pulse either); short against the cycle (ms).
 BOUNDARY_WINDOW = 1.0e-4
 # Window of the far-field sponge target, s: longer than the bubble's acoustic pulses (tens of us)
 # so that the sponge absorbs them, short against its cycle (ms).
