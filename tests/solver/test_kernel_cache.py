@@ -5,6 +5,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from solver import kernel_cache
@@ -69,3 +70,21 @@ def test_without_numba_cache_dir_the_users_cache_folder(tmp_path):
                          check=True, capture_output=True, text=True,
                          env={**env, "XDG_CACHE_HOME": str(tmp_path), "PYTHONPATH": str(ROOT)})
     assert Path(out.stdout.strip()) == tmp_path / "axisph" / f"kernels-{kernel_cache.source_key()}"
+
+
+def test_keyed_folders_unused_for_a_month_are_pruned_and_nothing_else(tmp_path):
+    """Old sources' folders go once unused for PRUNE_DAYS; the current one, recent ones and folders
+    that are not keyed kernel folders (a user's NUMBA_CACHE_DIR may hold other things) stay."""
+    month = kernel_cache.PRUNE_DAYS * 86400.0
+    folders = {name: tmp_path / name for name in ("kernels-" + "a" * 16, "kernels-" + "b" * 16,
+                                                  "kernels-" + "c" * 16, "other", "kernels-old")}
+    for path in folders.values():
+        (path / "x.nbi").parent.mkdir()
+        (path / "x.nbi").write_bytes(b"")
+        os.utime(path, (0.0, 0.0))  # unused since 1970
+    current, recent = folders["kernels-" + "a" * 16], folders["kernels-" + "b" * 16]
+    now = time.time()
+    os.utime(recent, (now - 0.5 * month, now - 0.5 * month))
+    gone = kernel_cache.prune(tmp_path, current)
+    assert gone == [folders["kernels-" + "c" * 16]]
+    assert all(p.exists() for p in (current, recent, folders["other"], folders["kernels-old"]))
