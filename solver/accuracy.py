@@ -33,36 +33,48 @@ def band(case) -> dict:
     """The expected errors of a validated case (module docstring): ``{"model", "source",
     "scene", "resolution", "unit", "quantities": {name: {"low", "high", "how"}}, "notes"}``;
     ``quantities`` is empty and a note says why where nothing was measured for this model."""
+    if case.model == "ode":
+        return _ode(case)
+    return _sph_bubble(case) if case.bubbles else _shock(case)
+
+
+def _sph_bubble(case) -> dict:
+    """The SPH bubble ladder of the case's water law at its particles per radius, carried to its
+    lattice bubble volume, with notes where the case leaves the measured scene."""
+    from solver.build import spacing
+    from solver.tiers import ambient_pressure
+
+    notes: list[str] = []
+    dx = spacing(case)
+    n = min(b.radius for b in case.bubbles) / dx
+    if case.domain.shape != "sphere" or case.environment.gravity or case.resolution.h_factor != 2.0:
+        notes.append("measured in a far-field sphere without gravity at h = 2 dx; this case differs")
+    mg = case.water.eos == "mie-gruneisen"
+    ladder = LADDERS["sph-bubble-mg" if mg else "sph-bubble"]
+    differs = (["water.tait_c0"] if case.water.tait_c0 is not None and not mg else []) + [
+        k for k, v in BUBBLE_NUMERICS.items() if _get(case, k) != v]
+    if case.water.cavitation_pressure is not None:
+        differs.append("water.cavitation_pressure")
+    if differs:
+        notes.append(f"measured in {'Mie-Grueneisen water' if mg else 'Tait water at its artificial sound speed'} "
+                     f"with the library's viscosity and no cavitation; this case sets {', '.join(differs)} "
+                     "otherwise (benchmarks/bubble_single.txt has viscosity and cavitation rows)")
+    for k, b in enumerate(case.bubbles):
+        p_inf = float(ambient_pressure(case, b.z))
+        ratio = b.pressure / p_inf if p_inf > 0.0 else math.inf  # a scene at zero ambient pressure
+        if abs(ratio / BUBBLE_RATIO - 1.0) > 0.1 or b.gamma != 1.25 or len(case.bubbles) > 1:
+            notes.append(f"bubbles.{k}: p_g0/p_inf {ratio:.3g}, gamma {b.gamma:g} (measured on one bubble at "
+                         f"{BUBBLE_RATIO:g}, 1.25)")
+    return _answer(case, ladder, n, _with_lattice(case, dx, _levels(ladder, n, exact=True), notes), notes)
+
+
+def _shock(case) -> dict:
+    """The shock ladders (empirical, 1-D, SPH with its integrator or remap) at the case's
+    resolution, with notes where the case leaves the measured scene."""
     from solver.build import spacing
     from solver.eos import charge_radius
 
     notes: list[str] = []
-    if case.model == "ode":
-        return _ode(case)
-    if case.bubbles:
-        dx = spacing(case)
-        n = min(b.radius for b in case.bubbles) / dx
-        if case.domain.shape != "sphere" or case.environment.gravity or case.resolution.h_factor != 2.0:
-            notes.append("measured in a far-field sphere without gravity at h = 2 dx; this case differs")
-        mg = case.water.eos == "mie-gruneisen"
-        ladder = LADDERS["sph-bubble-mg" if mg else "sph-bubble"]
-        differs = (["water.tait_c0"] if case.water.tait_c0 is not None and not mg else []) + [
-            k for k, v in BUBBLE_NUMERICS.items() if _get(case, k) != v]
-        if case.water.cavitation_pressure is not None:
-            differs.append("water.cavitation_pressure")
-        if differs:
-            notes.append(f"measured in {'Mie-Grueneisen water' if mg else 'Tait water at its artificial sound speed'} "
-                         f"with the library's viscosity and no cavitation; this case sets {', '.join(differs)} "
-                         "otherwise (benchmarks/bubble_single.txt has viscosity and cavitation rows)")
-        from solver.tiers import ambient_pressure
-
-        for k, b in enumerate(case.bubbles):
-            p_inf = float(ambient_pressure(case, b.z))
-            ratio = b.pressure / p_inf if p_inf > 0.0 else math.inf  # a scene at zero ambient pressure
-            if abs(ratio / BUBBLE_RATIO - 1.0) > 0.1 or b.gamma != 1.25 or len(case.bubbles) > 1:
-                notes.append(f"bubbles.{k}: p_g0/p_inf {ratio:.3g}, gamma {b.gamma:g} (measured on one bubble at "
-                             f"{BUBBLE_RATIO:g}, 1.25)")
-        return _answer(case, ladder, n, _with_lattice(case, dx, _levels(ladder, n, exact=True), notes), notes)
     R0 = max(charge_radius(c.mass) for c in case.charges)
     if len(case.charges) > 1:
         notes.append("measured for one charge; this case has several")
