@@ -29,7 +29,7 @@ from solver.build import GasCells
 HERE = Path(__file__).parent
 OUT = HERE / "data" / "bubble_start_shape"
 LABELS = {"tait": "sphere-4-tait-sw0.005", "mg": "sphere-4-mg-sw0.005"}
-GROUPS = {"tait": {3.06: (0.95e-3, 0.97e-3, 1.0e-3, 1.03e-3, 1.05e-3), 3.83: (0.78e-3, 0.8e-3, 0.82e-3)},
+GROUPS = {"tait": {3.06: (0.95e-3, 0.97e-3, 1.0e-3, 1.03e-3, 1.05e-3), 3.83: (0.78e-3, 0.79e-3, 0.8e-3, 0.82e-3)},
           "mg": {3.06: (1.0e-3,), 3.83: (0.8e-3,)}}
 OWN_ROWS = {1.0e-3: "", 0.8e-3: "-0.8mm"}  # bubble_single.py's rows at these spacings: its label + this
 QUANTITIES = (("t_max", "t(R_max)"), ("R_max", "R_max"), ("t_min", "collapse"), ("R_min", "R_min"),

@@ -191,8 +191,10 @@ class GasCells:
     """The lattice cells that start a bubble's gas: the cells nearest its centre whose volume sum
     2 pi r dx^2 is nearest the sphere's 4/3 pi R^3, the gas taking the case's density and pressure
     in them (docs/method.md §1). Every cell strictly nearer the centre than the farthest gas cell
-    is gas; of the cells tied at that distance, those nearest the axis join first (the smallest
-    volumes, so the finest steps), the lower row first where two rows tie.
+    is gas; of the cells tied at that distance, those farthest from the axis join first (the
+    lower row first where two rows tie), so that gas grows on the equator before the poles: the
+    nearest-the-axis-first order put gas cells on the axis at the pole, and two of three such
+    runs blew up in the rebound (docs/method.md §1).
     The ball of the centres inside R is one of the candidates, so the start is never further from
     the case's volume than that rule. The whole balls either side of the sphere's volume are found
     by bisection on d^2, counted row by row (the first n cells of a row, r_i = (i + 1/2) dx, hold
@@ -215,9 +217,9 @@ class GasCells:
         v0 = 4.0 / 3.0 * np.pi * b.radius**3
         below, above = _turn(lambda s: self.ball(s)[1] > v0, 0.0, (2.0 * b.radius / dx + 2.0) ** 2)
         (n_lo, v_lo), (n_hi, _) = self.ball(below), self.ball(above)
-        # the cells at the one distance between the balls (a row's next cell, n_lo), by column, then row
+        # the cells at the one distance between the balls (a row's next cell, n_lo), farthest column first, then row
         tied = np.flatnonzero(n_hi > n_lo)
-        tied = tied[np.lexsort((tied, n_lo[tied]))]
+        tied = tied[np.lexsort((tied, -n_lo[tied]))]
         grown = np.cumsum(np.pi * (2.0 * n_lo[tied] + 1.0)) * dx**3 * self.sym
         volumes = v_lo + np.concatenate(([0.0], grown))  # with the first 0, 1, ... of them
         k = int(np.searchsorted(volumes, v0))

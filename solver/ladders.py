@@ -22,7 +22,7 @@ with its source, the scene it was measured on and what the resolution counts. Er
   first collapse time, R_min; carried to the bubble as the case gives it with the case's own
   lattice volume of the bubble (``solver.accuracy``); the same rows in Mie-Grueneisen water
   (sphere-4-mg-sw0.005, at dx 1, 0.8, 0.756 and 0.6 mm = R0/5.1; at the first two the range
-  over two lattice starts, bubble_start_shape.txt; one start each at the others).
+  over three and two lattice starts, bubble_start_shape.txt; one start each at the others).
 """
 
 from __future__ import annotations
@@ -104,22 +104,22 @@ LADDERS = {
                          "benchmarks/bubble_single.txt (sphere-4-tait-sw0.005-0.756mm)",
                          _bubble_scene("Tait water at its artificial c"),
                          "particles per bubble radius", {
-        3.06: {"max_radius_time": (-3.4, -3.1), "max_radius": (-4.1, -4.0), "collapse_time": (-3.0, -1.9),
-               "min_radius": (12.2, 20.1)},
-        3.83: {"max_radius_time": (-3.0, -2.8), "max_radius": (-3.4, -3.3), "collapse_time": (-2.3, -1.7),
-               "min_radius": (12.5, 16.3)},
+        3.06: {"max_radius_time": (-3.5, -3.1), "max_radius": (-4.2, -4.0), "collapse_time": (-7.1, -1.9),
+               "min_radius": (-24.0, 20.1)},
+        3.83: {"max_radius_time": (-3.1, -2.8), "max_radius": (-3.5, -3.3), "collapse_time": (-2.3, -1.6),
+               "min_radius": (12.3, 16.3)},
         4.05: {"max_radius_time": (-3.0, -3.0), "max_radius": (-3.3, -3.3), "collapse_time": (-1.3, -1.3),
                "min_radius": (11.7, 11.7)},
     }),
     # the same in Mie-Grueneisen water (c = 1480 m/s): bubble_start_shape.txt's ranges at R0/dx 3.06
-    # and 3.83 (two lattice starts each: bubble_single.txt's sphere-4-mg-sw0.005 and -0.8mm rows and
-    # the current rule's), bubble_single.txt's -0.756mm and -0.6mm rows
+    # and 3.83 (three and two lattice starts: bubble_single.txt's sphere-4-mg-sw0.005 and -0.8mm rows
+    # among them), bubble_single.txt's -0.756mm and -0.6mm rows
     "sph-bubble-mg": Ladder("benchmarks/bubble_start_shape.txt (ranges over the start's lattice cells), "
                             "benchmarks/bubble_single.txt (sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm)",
                             _bubble_scene("Mie-Grueneisen water (c = 1480 m/s)"),
                             "particles per bubble radius", {
-        3.06: {"max_radius_time": (-2.9, -2.6), "max_radius": (-3.4, -3.3), "collapse_time": (-2.3, -2.2),
-               "min_radius": (3.4, 13.0)},
+        3.06: {"max_radius_time": (-3.0, -2.6), "max_radius": (-3.6, -3.3), "collapse_time": (-13.0, -2.2),
+               "min_radius": (-0.6, 13.0)},
         3.83: {"max_radius_time": (-2.2, -2.0), "max_radius": (-2.5, -2.2), "collapse_time": (-1.2, -1.2),
                "min_radius": (5.7, 6.7)},
         4.05: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.3, -1.3),
