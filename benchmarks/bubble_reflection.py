@@ -10,7 +10,7 @@ with shorter fit windows of the boundary's volume derivatives (farfield.BOUNDARY
 
 Where a pulse of the collapse meets the boundary, a reflection reaches the gauge after the direct
 pulse by the extra path over c: 2 (R_d - r_g) / c inbound (40.5 us at 4 R_max), 2 R_d / c once it
-has passed through the centre (81 us), and at 8 R_max 2.7 times later, outside that window. So
+has passed through the centre (81 us); at 8 R_max 122 and 162 us, after that window. So
 the 8 R_max run is the reference of the 4 R_max ones there: their difference in the window from
 the direct peak + 2 (R_d - r_g) / c - 15 us to + 2 R_d / c + 25 us, over the direct pulse's
 amplitude (its peak over p_inf), is the reflection. Each run's own cycle (t(R_max), R_max, the

@@ -192,12 +192,11 @@ class GasCells:
     2 pi r dx^2 is nearest the sphere's 4/3 pi R^3, the gas taking the case's density and pressure
     in them (docs/method.md §1). Every cell strictly nearer the centre than the farthest gas cell
     is gas; of the cells tied at that distance, those farthest from the axis join first (the
-    lower row first where two rows tie), so that gas grows on the equator before the poles: the
-    nearest-the-axis-first order put gas cells on the axis at the pole, and two of three such
-    runs blew up in the rebound (docs/method.md §1).
-    The ball of the centres inside R is one of the candidates, so the start is never further from
-    the case's volume than that rule. The whole balls either side of the sphere's volume are found
-    by bisection on d^2, counted row by row (the first n cells of a row, r_i = (i + 1/2) dx, hold
+    lower row first where two rows tie), so that gas grows on the equator before the poles (gas
+    cells on the axis at the pole made rebounds blow up, docs/method.md §1). The ball of the
+    centres inside R is one of the candidates, so the start is never further from the case's
+    volume than that rule. The whole balls either side of the sphere's volume are found by
+    bisection on d^2, counted row by row (the first n cells of a row, r_i = (i + 1/2) dx, hold
     pi n^2 dx^3), so a volume costs one operation per row (solver.accuracy and service.checks ask
     it of candidate spacings down to a micrometre). Distances are in cells, with the centre's
     offset from the rows snapped to 1/SNAP of a cell: every d^2 is an exact binary fraction, so
