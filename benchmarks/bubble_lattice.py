@@ -1,8 +1,9 @@
 """The bubble the lattice holds (docs/method.md §1): per spacing, the volume of the cells that
 start the library bubbles' gas (solver.build.GasCells, the cells nearest the centre whose volume
 is nearest the sphere's, ties split by rule) against the rule before it (the cells whose centres
-lie inside R: GasCells.ball at (R/dx)^2), and the spacing that fits (service.checks.fitting_spacing); the worst equivalent-radius
-offset of either rule per band of R/dx over random spacings; and Keller-Miksis at c = 1480 m/s
+lie inside R: GasCells.ball at (R/dx)^2), and the spacing that fits
+(service.checks.fitting_spacing); the worst equivalent-radius offset of either rule per band of
+R/dx over random spacings; and Keller-Miksis at c = 1480 m/s
 (no gravity) started from either rule's volume at the case's pressure, against the bubble as
 the case gives it.
 

@@ -254,7 +254,7 @@ def as_given(metas: dict, order: list) -> list[str]:
          f"{given['R_max'] * 1e3:.2f} mm, t(R_max) {given['t_max'] * 1e3:.3f} ms, collapse {given['t_min'] * 1e3:.3f} ms, "
          f"R_min {given['R_min'] * 1e3:.2f} mm) at c = 1480 m/s; 'R(0)': the equivalent radius of the lattice cells the "
          "gas starts in, against R0 (solver.build's bubble_volume_ratio; rows run before commit 0fe62da started in the cells "
-         "inside R0, later ones in the lattice ball nearest its volume, with ties split by rounding before 981b477 and by rule since, docs/method.md §1): it is in every error of this table",
+         "inside R0, later ones in the lattice ball nearest its volume with ties split by rounding (before 981b477), docs/method.md §1): it is in every error of this table",
          f"{'run':>27} {'R(0)':>6} | " + " | ".join(f"{name:>15}" for _, name, _, _ in keys)]
     for k in order:
         m, d = metas[k], np.load(OUT / f"{k}.npz")

@@ -44,8 +44,6 @@ def runs_at(water: str, dx: float) -> list[dict]:
     """Every saved run of the scene at dx (their metadata, with the gas's cells they started in)."""
     own = [bubble_single.OUT / f"{LABELS[water]}{OWN_ROWS[dx]}.json"] if dx in OWN_ROWS else []
     kept = sorted(OUT.glob(f"{water}-{name(dx)}-*.json"))
-    if water == "tait" and (OUT / f"{name(dx)}.json").exists():  # the first runs, named by spacing alone
-        kept.insert(0, OUT / f"{name(dx)}.json")
     return [json.loads(p.read_text()) for p in own + kept]
 
 

@@ -206,9 +206,9 @@ def test_the_gas_is_the_lattice_ball_nearest_the_bubbles_volume():
 def test_the_gas_cells_do_not_depend_on_the_last_bits_of_dx():
     """Cells tied in distance are tied exactly (lattice units, the centre snapped to 1/1024 of a
     cell), and of a tie those farthest from the axis join first: spacings a few units in the last
-    place apart start the same cells (the rule before gave up to eight shapes within 6 ulp of
-    1 mm), and the tied cells that are gas are the first of their tie by column from the outside
-    in, then row."""
+    place apart start the same cells (the rounding-split ties before did not, docs/method.md §1),
+    and the tied cells that are gas are the first of their tie by column from the outside in,
+    then row."""
     from solver.build import GasCells
 
     for over in ({}, {"domain.mirror_z": 0.0, "environment.gravity": False}):

@@ -113,8 +113,8 @@ def test_one_d_wall_time_follows_the_committed_ladder():
 
 def test_the_bubble_lattice_volume_is_cheap_and_tends_to_the_sphere():
     """solver.build.bubble_volume_ratios costs one operation per lattice row and bisection step,
-    so a tiny dx is cheap; at R0/dx = 3060 the boundary shell of cells is 3 dx/R0 = 1e-3 of the volume and the
-    cut cells' errors average out, so the lattice holds the sphere's volume well within 1e-4;
+    so a tiny dx is cheap; at R0/dx = 3060 the boundary shell of cells is 3 dx/R0 = 1e-3 of the
+    volume and the cut cells' errors average out, so the lattice holds the sphere's volume well within 1e-4;
     a band at an unmeasured spacing does not ask for it."""
     from solver.build import bubble_volume_ratios
 
