@@ -63,6 +63,17 @@ def child(out: Path) -> None:
     out.write_text(json.dumps(times))
 
 
+def base_tree(rev: str) -> tuple[str, Path]:
+    """(short sha of rev, a git worktree of it under the temporary directory, added once)."""
+    sha = subprocess.run(["git", "rev-parse", "--short", rev], cwd=ROOT, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    base = Path(tempfile.gettempdir()) / f"axisph-base-{sha}"
+    if not base.exists():
+        subprocess.run(["git", "worktree", "add", "--detach", str(base), sha], cwd=ROOT, check=True,
+                       capture_output=True)
+    return sha, base
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("base", nargs="?")
@@ -71,12 +82,7 @@ def main() -> None:
     a = ap.parse_args()
     if a.child:
         return child(a.child)
-    sha = subprocess.run(["git", "rev-parse", "--short", a.base], cwd=ROOT, capture_output=True, text=True,
-                         check=True).stdout.strip()
-    base = Path(tempfile.gettempdir()) / f"axisph-base-{sha}"
-    if not base.exists():
-        subprocess.run(["git", "worktree", "add", "--detach", str(base), sha], cwd=ROOT, check=True,
-                       capture_output=True)
+    sha, base = base_tree(a.base)
     sys.path.insert(0, str(HERE))
     from provenance import line
 

@@ -40,11 +40,11 @@ ROOT = HERE.parent
 CATEGORIES = {
     "physics passes": ["solver.rates:rates", "solver.gradients:renormalise", "solver.gradients:ghost_copy"],
     "EOS": ["solver.motion:refresh_eos"],
-    "mirrors, walls": ["solver.ghosts:mirror_sources", "solver.ghosts:layout", "solver.ghosts:fill",
+    "mirrors, walls": ["solver.axis:mirror_sources", "solver.ghosts:layout", "solver.ghosts:fill",
                        "solver.ghosts:wall_state"],
     "neighbour rebuilds": ["solver.neighbours:neighbour_lists", "solver.motion:max_displacement"],
     "integrator": ["solver.step:Stepper._rk4", "solver.motion:advance", "solver.motion:time_step",
-                   "solver.motion:reflect", "solver.step:_first_bad"],
+                   "solver.axis:reflect", "solver.step:_first_bad"],
     "shifting": ["solver.motion:shift"],
     "sponge": ["solver.sponge:relax", "solver.sponge:Layers.target"],
     "VAS": ["solver.vas:adapt"],

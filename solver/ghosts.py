@@ -5,8 +5,9 @@ The particles a stage sums over are laid out as one "extended" structure of arra
 particle a mirror copies (-1 for walls) and ``sr``, ``sz`` the signs a mirror applies to radial
 and axial vector components.
 
-* Axis mirrors (P-11, docs/method.md §6): every real particle with r < 2h gets a mirror at (-r, z)
-  with the same m, h, rho, p, e, phase and V, u_z kept and u_r -> -u_r.
+* Axis mirrors (P-11, docs/method.md §6; their sources and signs from ``axis.mirror_sources``):
+  every real particle with r < 2h gets a mirror at (-r, z) with the same m, h, rho, p, e, phase
+  and V, u_z kept and u_r -> -u_r.
 * Symmetry plane z = z_m (``domain.size = "auto"`` for a scene symmetric about its charge):
   the same construction across the plane, (r, 2 z_m - z) with u_z -> -u_z, and the corner copy
   (-r, 2 z_m - z) for particles near both.
@@ -24,35 +25,6 @@ from solver import eos
 from solver.kernel import w
 
 REAL, MIRROR, WALL = 0, 1, 2
-
-
-@njit(cache=True)
-def mirror_sources(r, z, reach, z_m):
-    """Sources and signs of the mirror particles. ``z_m`` NaN means no symmetry plane."""
-    n = r.shape[0]
-    plane = not np.isnan(z_m)
-    per = np.zeros(n + 1, np.int64)
-    for i in range(n):
-        a = r[i] < reach
-        b = plane and (z[i] - z_m) < reach
-        per[i + 1] = per[i] + int(a) + int(b) + int(a and b)
-    m = per[n]
-    src = np.empty(m, np.int64)
-    sr = np.empty(m)
-    sz = np.empty(m)
-    for i in range(n):
-        k = per[i]
-        a = r[i] < reach
-        b = plane and (z[i] - z_m) < reach
-        if a:
-            src[k], sr[k], sz[k] = i, -1.0, 1.0
-            k += 1
-        if b:
-            src[k], sr[k], sz[k] = i, 1.0, -1.0
-            k += 1
-        if a and b:
-            src[k], sr[k], sz[k] = i, -1.0, -1.0
-    return src, sr, sz
 
 
 # Rows of the extended float array E (one contiguous row per field).

@@ -3,16 +3,15 @@ particle shifting (docs/method.md §5, §8, §10; the sponge layers' relaxation 
 
 Only the kernels with real work per particle (EOS, shifting) run in parallel; the memory-bound
 one-line loops are serial: each parallel region ends in a barrier, and on a shared 2-core machine a
-barrier waits for a preempted thread a whole time slice (measured: 7-14 ms per call for 19k
-particles under a load of 1.5, against ~0.05 ms serial), which made them cost more than the pair
-passes."""
+barrier waits for a preempted thread a whole time slice, which made them cost more than the pair
+passes (docs/method.md §10)."""
 
 import math
 
 import numpy as np
 from numba import njit, prange
 
-from solver import eos
+from solver import axis, eos
 from solver.ghosts import V, X, Z
 from solver.kernel import f, w
 
@@ -48,36 +47,12 @@ def time_step(c, ur, uz, dur, duz, h, cfl):
 @njit(cache=True)
 def advance(out, base, rates, a, z_m):
     """out = base + a * rates for the state rows (r, z, ur, uz, rho, e) of a stage, with the
-    axis (and symmetry-plane) reflection of ``reflect`` applied to the result."""
+    axis (and symmetry-plane) reflection of ``axis.reflect_one`` applied to the result."""
     plane = not np.isnan(z_m)
     for i in prange(out.shape[1]):
         for k in range(6):
             out[k, i] = base[k, i] + a * rates[k, i]
-        if out[0, i] < 0.0:
-            out[0, i] = -out[0, i]
-            out[2, i] = -out[2, i]
-        if plane and out[1, i] < z_m:
-            out[1, i] = 2.0 * z_m - out[1, i]
-            out[3, i] = -out[3, i]
-
-
-@njit(cache=True)
-def reflect(y, z_m):
-    """No particle crosses the axis (docs/method.md §6) or the symmetry plane z = z_m: a particle the
-    update put at r < 0 is reflected, r -> -r, u_r -> -u_r (likewise in z). Returns the count."""
-    n = y.shape[1]
-    hits = np.zeros(n, np.int64)
-    plane = not np.isnan(z_m)
-    for i in prange(n):
-        if y[0, i] < 0.0:
-            y[0, i] = -y[0, i]
-            y[2, i] = -y[2, i]
-            hits[i] += 1
-        if plane and y[1, i] < z_m:
-            y[1, i] = 2.0 * z_m - y[1, i]
-            y[3, i] = -y[3, i]
-            hits[i] += 1
-    return hits.sum()
+        axis.reflect_one(out, i, plane, z_m)
 
 
 @njit(cache=True)
@@ -98,22 +73,10 @@ def shift(n, ext, ptr, nbr, h, dx0, coef, cap, z_m):
     C Ma (2h)^2. Each shift is capped at ``cap`` (a fraction of dx0) and never moves a particle
     across the axis or the plane z_m. Returns (dr, dz) for the real particles.
 
-    the specification sums over same-phase neighbours only and removes the component normal to the
-    interface for a particle with other-phase neighbours. This project sums over both phases and
-    keeps the whole shift (measured 2026-12-15, tests/solver/test_bubble.py's CYCLE at dx = 1 mm):
-    with the same-phase rule the water within 2h of a bubble cannot be shifted along the interface
-    normal, so the radial stretching of the water around a collapsing bubble opens gaps that the
-    light gas fills. A bubble collapsing from rest (R 15 mm, p_g 15 kPa) followed Keller-Miksis
-    within 2 % to R = 10 mm and then broke up (gas and water particles mixed over a 3 mm band,
-    water at -3.6 MPa, 115 m/s) whatever the viscosity (alpha 0.02 or 0.05), merge threshold,
-    background pressure or h/dx (1.5, 2); with both phases in the sum it followed Keller-Miksis
-    within 2 % to R = 8 mm and went through a minimum (5.7 mm against 4.1 mm). Over the whole cycle
-    the largest particle speed at 0.6-1.0 ms fell from 53-169 m/s to 3-9 m/s (the interface moves
-    at 4-7 m/s then) and the run went through collapse and rebound. Where the two
-    phases tile the plane with consistent volumes (a sharp interface) the both-phase sum has no
-    component across it, so it does not push either phase into the other; the one-sided variant
-    (remove only the normal component towards the other phase) grew the bubble less (R -5.2 %
-    against -2.4 % at 0.3 ms)."""
+    The sum runs over both phases and walls and the whole shift is kept, where the specification
+    sums over same-phase neighbours and removes the normal component at an interface: with the
+    same-phase rule a collapsing bubble's water opens radial gaps that the gas fills
+    (docs/method.md §5)."""
     x, y, va = ext[X], ext[Z], ext[V]
     wdx = w(dx0, h)
     sr = np.zeros(n)

@@ -49,14 +49,14 @@ Two neighbour passes per evaluation, both gathers over the real particles: pass 
    field is continued through it: p_j -> p_i + theta (p* - p_i), u_j -> u_i + theta (U* - u_i),
    U* = i's reconstructed velocity with its normal part replaced by u* (the phases slip).
 
-   Hoop rate (P-2) near the axis: for r_i < r_axis = dx/2, u_r/r_axis + (1 - r/r_axis) du_r/dr,
-   equal to u_r/r to O(r^2) for a smooth field (u_r is odd in r) and bounded as r -> 0.
+   Hoop rate (P-2) near the axis (r_i < r_axis = dx/2): ``axis.hoop``.
 """
 
 import numpy as np
 from typing import NamedTuple
 from numba import njit, prange
 
+from solver import axis
 from solver.eos import BUBBLE_GAS
 from solver.ghosts import RHO, VX, VZ, WALL, C, P, V, X, Z
 from solver.gradients import DIST, DRR, DRZ, FAST, L00, L01, L10, L11, PGR, PGZ, URR, URZ, UZR, UZZ, XI
@@ -182,15 +182,6 @@ def _artificial(i, j, dx, dz, r2, wx, wz, vdot, cbar, same, wall, d, g, h, prm):
     return visc * (2.0 * d[j] / (d[i] + d[j])), diff
 
 
-@njit(cache=True, inline="always", fastmath=FAST)
-def _hoop(r, u_r, dudr, r_axis):
-    """The hoop rate u_r / r, blended for r < r_axis towards its limit du_r/dr on the axis
-    (module docstring)."""
-    if r >= r_axis:
-        return u_r / r
-    return u_r / r_axis + (1.0 - r / r_axis) * dudr
-
-
 @njit(cache=True, parallel=True, fastmath=FAST)
 def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
     """Pass 2: time derivatives of the state rows (r, z, u_r, u_z, rho, e) of the real
@@ -267,7 +258,7 @@ def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
         else:
             gpx = (pe[i] - p_b) * (l00[i] * sx + l01[i] * sz) + px
             gpz = (pe[i] - p_b) * (l10[i] * sx + l11[i] * sz) + pz
-        hoop = _hoop(x[i], vx[i], l00[i] * g00 + l01[i] * g01, prm.r_axis)
+        hoop = axis.hoop(x[i], vx[i], l00[i] * g00 + l01[i] * g01, prm.r_axis)
         out[0, i] = vx[i]
         out[1, i] = vy[i]
         out[2, i] = -gpx / d[i] + ax

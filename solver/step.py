@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from solver import farfield, ghosts, gradients, kernel, motion, neighbours, quiet, rates, sponge, vas
+from solver import axis, farfield, ghosts, gradients, kernel, motion, neighbours, quiet, rates, sponge, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, docs/method.md §5)
@@ -49,7 +49,7 @@ class Stage:
         P = model.parts
         self.n = P.n
         reach = (2.0 + SKIN) * h
-        msrc, msr, msz = ghosts.mirror_sources(y[0], y[1], reach, model.z_mirror)
+        msrc, msr, msz = axis.mirror_sources(y[0], y[1], reach, model.z_mirror)
         self.ext, self.kind, self.src, self.sr, self.sz = ghosts.layout(P.n, msrc, msr, msz, model.wall_r, model.wall_z)
         self.ph = np.zeros(self.kind.shape[0], np.int64)
         ghosts.fill(self.ext, self.ph, self.kind, self.src, self.sr, self.sz, y, P.p, P.c, P.m, phase, model.z_mirror)
@@ -183,7 +183,7 @@ class Stepper:
             motion.advance(y, y0, k1, 0.5 * dt, m.z_mirror)
             k2 = self.evaluate(y, sound=False)
             motion.advance(y, y0, k2, dt, m.z_mirror)
-        m.counters["n_axis_reflections"] += int(motion.reflect(y, m.z_mirror))
+        m.counters["n_axis_reflections"] += int(axis.reflect(y, m.z_mirror))
         P.y = y
         self._shift(y)
         if self.sponge.active:

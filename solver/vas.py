@@ -21,8 +21,8 @@ on the state after shifting and sponge, with V = m / (2 pi r rho) (P-9) and V0 =
     the gas); it bounds every daughter's area to V_m/4 / 1.2 <= V_d <= 1.2 V_m/4;
   - a mother closer than EDGE_GAP dx (1/4) to the axis or to the symmetry plane waits for the
     flow to carry her off it: her daughters would stand less than dx/4 apart, and pairs that
-    close put 1/r^2 (16 x the lattice's) into the delta-term and viscosity of the next step --
-    a coarse bubble's collapse blew up on gas particles within 0.035 mm of the axis (2026-12-15).
+    close put 1/r^2 (16 x the lattice's) into the delta-term and viscosity of the next step
+    (docs/method.md §9).
 * **Merge** when V < alpha_merge V0 with the nearest real gas neighbour of the same bubble
   (within the kernel support) that is not splitting and for which the merged area stays below
   alpha_split V0: mass-weighted position, velocity, density and energy, m = m1 + m2, p = EOS(rho, e)
