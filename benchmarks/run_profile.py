@@ -52,7 +52,7 @@ CATEGORIES = {
                   "solver.farfield:Boundary.lattice_rows", "solver.farfield:Boundary.freeze"],
     "cell sort": ["solver.run:_reorder"],
     "gauges": ["solver.probes:gauge_pressure"],
-    "bubble rows": ["solver.probes:bubble_rows"],
+    "bubble rows": ["solver.bubbles:bodies"],
     "diagnostics": ["solver.probes:diagnostics_row"],
     "recorder": ["solver.run:_Recorder.measure", "solver.run:_Recorder._emit"],
     "snapshots": ["store.writer:RunWriter.snapshot"],

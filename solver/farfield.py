@@ -39,7 +39,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from solver import eos, probes
+from solver import bubbles, eos
 
 # Fit window of the spherical boundary's volume derivatives, s: long against the period of the
 # volume sum's step-to-step noise (split/merge, particle noise), which a shorter window passes to
@@ -117,11 +117,11 @@ def field(r, z, t, ts, vs, zb, rb, window, c, rho0, p_ref, gravity):
 
 
 def record(model, t: float) -> dict:
-    """Append the bubbles' volumes (probes.bubble_rows, whole bodies across a symmetry plane) at
+    """Append the bubbles' volumes (bubbles.bodies, whole bodies across a symmetry plane) at
     time t to ``model.far_field`` and drop the samples older than any retarded time still needed
     (the domain's diagonal over c, plus a sponge window). Returns the bubble rows."""
     hist = model.far_field
-    rows = probes.bubble_rows(model.parts, len(model.bubble_names), model.info["symmetry_factor"], model.z_mirror)
+    rows = bubbles.bodies(model)
     v = rows["volume"][None, :-1]
     hist["t"] = np.append(hist["t"], t)
     hist["v"] = np.concatenate([hist["v"].reshape(-1, v.shape[1]), v])

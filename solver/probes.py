@@ -1,4 +1,5 @@
-"""What the users read (docs/method.md §11): gauge pressures, bubble histories, diagnostics."""
+"""What the users read (docs/method.md §11): gauge pressures and diagnostics; the bubble histories
+are the gas bodies of ``solver.bubbles``."""
 
 from __future__ import annotations
 
@@ -36,37 +37,6 @@ def gauge_pressure(gr, gz, ext, ph, kind, h, start, order, x0, z0, size, nx, nz)
                     den += wv
         out[g] = num / den if den > 0.0 else np.nan
     return out
-
-
-def bubble_rows(parts, n_bubbles: int, sym: float = 1.0, z_m: float = np.nan) -> dict[str, np.ndarray]:
-    """Per gas body and in total (last column): volume V = sum 2 pi r_i V_i = sum m_i / rho_i
-    (P-12), maximum and mass-weighted mean gas pressure, volume-weighted centroid z, particle
-    count (docs/method.md §11). Empty bodies give volume 0 and NaN pressures/centroid. With a
-    symmetry plane z_m (``sym`` = 2) volume and count are those of the whole body and its
-    centroid lies on the plane."""
-    gas = parts.bubble >= 0
-    b = parts.bubble[gas]
-    m, rho, p, z = parts.m[gas], parts.rho[gas], parts.p[gas], parts.z[gas]
-    k = n_bubbles
-    vol_i = m / rho
-    cols = np.concatenate([b, np.full(b.shape[0], k)])  # every particle also counts in the total
-
-    def per(weights):
-        return np.bincount(cols, weights=np.concatenate([weights, weights]), minlength=k + 1)
-
-    vol = per(vol_i)
-    mass = per(m)
-    count = per(np.ones_like(m))
-    pmax = np.full(k + 1, np.nan)
-    if b.size:
-        np.fmax.at(pmax, cols, np.concatenate([p, p]))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        pmean = per(m * p) / mass
-        cz = per(vol_i * z) / vol
-    if not np.isnan(z_m):
-        cz = np.where(vol > 0.0, z_m, np.nan)
-    return {"volume": sym * vol, "pressure_max": pmax, "pressure_mean": pmean, "centroid_z": cz,
-            "n_particles": sym * count}
 
 
 def diagnostics_row(model, dt: float) -> dict[str, float]:

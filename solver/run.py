@@ -23,7 +23,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from solver import probes
+from solver import bubbles, probes
 from solver.build import build
 from solver.model import Model, Particles
 from solver.sink import BUBBLE_VARIABLES, DIAGNOSTIC_VARIABLES, GAUGE_VARIABLES, TIME_RTOL, jsonable, run_layout
@@ -115,7 +115,7 @@ class _Recorder:
         vec = probes.gauge_pressure(m.gauges["r"], m.gauges["z"], stage.ext, stage.ph, stage.kind, m.h, stage.start,
                                     stage.order, *self.grid) if self.n_gauge else np.empty(0)
         if self.n_bub:  # (no bubble rows in a scene without bubbles: no need to sum its gas)
-            b = probes.bubble_rows(m.parts, self.n_bub, m.info.get("symmetry_factor", 1.0), m.z_mirror)
+            b = bubbles.bodies(m)
             vec = np.concatenate([vec] + [b[k] for k in BUBBLE_VARIABLES])
         k = int(cur["next_sample"])
         tk = k * self.gauge_dt

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from solver import eos, farfield, probes
+from solver import bubbles, eos, farfield
 
 # sigma_max = SPONGE_STRENGTH c / L_s: chosen by tests/solver/test_sponge.py, which measures the
 # reflected/incident amplitude for a plane pulse (see its docstring).
@@ -87,13 +87,13 @@ class Layers:
         """(A, z_c) of the far-field target p_inf(z) + A / |x - x_c|: farfield.sponge_amplitude of
         the total gas volume history (all bubbles, both halves with a mirror plane), at the
         retarded time t - r_e / c with r_e the distance from x_c = (0, z_c) to the nearest point
-        of the layers' inner edges and z_c the gas's centroid (probes.bubble_rows: the symmetry
+        of the layers' inner edges and z_c the gas's centroid (bubbles.bodies: the symmetry
         plane where there is one). (0, 0) without ``sponge_far_field``. ``t``: the time of the
         model's particle state."""
         m = self.model
         if not m.sponge["far_field"]:
             return 0.0, 0.0
-        rows = probes.bubble_rows(m.parts, len(m.bubble_names), m.info["symmetry_factor"], m.z_mirror)
+        rows = bubbles.bodies(m)
         z_c = float(np.nan_to_num(rows["centroid_z"][-1]))
         return farfield.sponge_amplitude(m, t - self.edge_distance(z_c) / m.sponge["c"]), z_c
 

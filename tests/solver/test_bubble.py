@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import cases
-from solver import MemorySink, build, probes, run
+from solver import MemorySink, bubbles, build, probes, run
 from solver.step import Stepper
 from solver.tiers import scene_of_model
 from solver.tiers.bubble_ode import solve
@@ -51,7 +51,7 @@ def test_bubble_history_rows_per_bubble_and_total():
     model = pair_model()
     Stepper(model).stage(model.parts.y)
     P = model.parts
-    rows = probes.bubble_rows(P, 2)
+    rows = bubbles.bodies(model)
     for k, b in enumerate(model.case.bubbles):
         gas = P.bubble == k
         assert math.isclose(rows["volume"][k], np.sum(2.0 * np.pi * P.r[gas] * P.area[gas]), rel_tol=1e-13)
@@ -177,7 +177,7 @@ def test_pair_runs_through_contact_and_the_first_collapse():
 
 def _recorded_volume_ratio(model):
     """The initial gas volume the bubble rows record (sum m/rho over both halves), over 4/3 pi R0^3."""
-    rows = probes.bubble_rows(model.parts, 1, model.info["symmetry_factor"], model.z_mirror)
+    rows = bubbles.bodies(model)
     return rows["volume"][0] / (4.0 / 3.0 * math.pi * model.case.bubbles[0].radius ** 3)
 
 
