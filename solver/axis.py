@@ -69,8 +69,8 @@ def reflect(y, z_m):
 
 @njit(cache=True, inline="always", fastmath=FAST)
 def hoop(r, u_r, dudr, r_axis):
-    """The hoop rate u_r / r, for r < r_axis u_r/r_axis + (1 - r/r_axis) du_r/dr: equal to u_r/r to
-    O(r^2) for a smooth field (u_r is odd in r) and bounded as r -> 0 (docs/method.md §3)."""
+    """The hoop rate u_r / r; for r < r_axis the blend u_r/r_axis + (1 - r/r_axis) du_r/dr, equal
+    to u_r/r to O(r^2) for a smooth field (u_r is odd in r) and bounded as r -> 0 (docs/method.md §3)."""
     if r >= r_axis:
         return u_r / r
     return u_r / r_axis + (1.0 - r / r_axis) * dudr
