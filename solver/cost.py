@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from solver import eos, motion
+from solver import eos, motion, threads
 
 SAMPLES = 400  # times at which the fast tier's states are taken
 TIER_STEPS = 5000  # most steps of the fast tier (a long run is extrapolated beyond them)
@@ -184,32 +184,31 @@ def _bubble_states(model, times):
     return np.array(c), np.array(u), np.array(a), np.array(area)
 
 
-_MEASURED: dict[tuple[str, str], tuple[float, float]] = {}
+_MEASURED: dict[tuple[str, str, bool], tuple[float, float]] = {}
 
 
-def kernels_cached() -> bool:
-    """Whether Numba's cache holds the step's largest kernels (the two passes), so that a probe
-    loads them in seconds; on a machine that has not compiled them the probe would take the
-    minute of compiling that the first run spends anyway."""
-    import os
-
+def kernels_cached(parallel: bool) -> bool:
+    """Whether Numba's cache holds the step's largest kernels (the two passes) as the parallel
+    (True) or the serial twins (solver/threads.py), so that a probe loads them in seconds; on a
+    machine that has not compiled them the probe would take the minute of compiling that the
+    first run spends anyway."""
     from solver import gradients, rates
 
-    return all(os.path.exists(f._cache._cache_file._index_path) for f in (rates.rates, gradients.renormalise))
+    return all(f.cached(parallel) for f in (rates.rates, gradients.renormalise))
 
 
-def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None:
+def step_cost(scene: str, integrator: str = "rk4", parallel: bool = True) -> tuple[float, float] | None:
     """(a, b): the seconds of one step of N fluid particles are a + b N on this machine, for a
-    scene kind ("shock", "bubble") and an integrator, measured once per process on the two
-    probes of ``PROBES`` (module docstring); None while the kernels are not compiled on this
-    machine (``kernels_cached``)."""
+    scene kind ("shock", "bubble"), an integrator and the parallel or serial kernels
+    (solver/threads.py), measured once per process on the two probes of ``PROBES`` (module
+    docstring); None while those kernels are not compiled on this machine (``kernels_cached``)."""
     import cases
     from solver.build import build
     from solver.step import Stepper
 
-    key = (scene, integrator)
+    key = (scene, integrator, parallel)
     if key not in _MEASURED:
-        if not kernels_cached():
+        if not kernels_cached(parallel):
             return None
         name, overrides, field, levels = PROBES[scene]
         points = []
@@ -219,12 +218,13 @@ def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None
             # every particle's full cost: the probe's first steps would skip the still water
             # (solver/quiet.py) that the wave fills in most runs by t_end
             stepper.quiet = False
-            stepper.step(math.inf)
-            times = []
-            for _ in range(PROBE_STEPS):
-                start = time.perf_counter()
+            with threads.use(parallel):
                 stepper.step(math.inf)
-                times.append(time.perf_counter() - start)
+                times = []
+                for _ in range(PROBE_STEPS):
+                    start = time.perf_counter()
+                    stepper.step(math.inf)
+                    times.append(time.perf_counter() - start)
             points.append((model.parts.n, float(np.median(times))))  # a step slowed by another job is no step's cost
         (n1, t1), (n2, t2) = points
         b = max((t2 - t1) / (n2 - n1), 0.0)
@@ -234,6 +234,7 @@ def step_cost(scene: str, integrator: str = "rk4") -> tuple[float, float] | None
 
 def wall_time(model, steps_: float, particles: float) -> float | None:
     """Seconds the stepping of a built model will take: steps x (a + b N) for N fluid particles
-    of a mean step (``stepping``), ``step_cost`` (None where that is not measured yet)."""
-    cost = step_cost(kind(model.case), model.case.integrator())
+    of a mean step (``stepping``), ``step_cost`` of the kernels its run will use
+    (``threads.choose``; None where that is not measured yet)."""
+    cost = step_cost(kind(model.case), model.case.integrator(), threads.choose(model))
     return None if cost is None else steps_ * (cost[0] + cost[1] * particles)

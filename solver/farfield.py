@@ -39,7 +39,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from solver import bubbles, eos
+from solver import bubbles, eos, threads
 
 # Fit window of the spherical boundary's volume derivatives, s: long against the period of the
 # volume sum's step-to-step noise (split/merge, particle noise), which a shorter window passes to
@@ -85,7 +85,7 @@ def derivatives(ts, vs, tau, window):
     return a1 / half, 2.0 * a2 / (half * half)
 
 
-@njit(cache=True, parallel=True)
+@threads.kernel()
 def field(r, z, t, ts, vs, zb, rb, window, c, rho0, p_ref, gravity):
     """Pressure and velocity (p, u_r, u_z) of the far field (module docstring) at the points (r, z)
     at time t, from the volume history (ts, vs[:, k]) of the bubbles at (0, zb[k]) with equivalent

@@ -21,7 +21,7 @@ and axial vector components.
 import numpy as np
 from numba import njit, prange
 
-from solver import eos
+from solver import eos, threads
 from solver.kernel import w
 
 REAL, MIRROR, WALL = 0, 1, 2
@@ -76,7 +76,7 @@ def fill(ext, ph, kind, src, sr, sz, y, p, c, m, phase, z_m):
         ph[i] = phase[k]
 
 
-@njit(cache=True, parallel=True)
+@threads.kernel()
 def wall_state(ext, kind, ptr, nbr, h, gravity, wall_mat, mat_kind, mat_par, p_ref, rho_ref, dx):
     """Adami wall pressure, density and sound speed for every WALL entry (docs/method.md §7); the
     ambient state p_ref - rho_ref g z for a wall particle without fluid neighbours."""

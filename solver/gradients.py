@@ -15,6 +15,7 @@ wall the L of a full lattice (``kernel.lattice_renormalisation``).
 import numpy as np
 from numba import njit, prange
 
+from solver import threads
 from solver.ghosts import MIRROR, RHO, VX, VZ, WALL, P, V, X, Z
 from solver.kernel import f
 
@@ -31,7 +32,7 @@ L00, L01, L10, L11, DRR, DRZ, URR, URZ, UZR, UZZ, DIST, PGR, PGZ, XI = range(14)
 NGRAD = 14
 
 
-@njit(cache=True, parallel=True, fastmath=FAST)
+@threads.kernel(fastmath=FAST)
 def renormalise(n, ext, ph, kind, ptr, nbr, h, grad_u, interface):
     """Pass 1: G (NGRAD rows for all extended entries): L (P-3), the corrected density gradient
     <grad rho>_i = L_i sum_j (rho_j - rho_i) grad_i W_ij V_j and, when ``grad_u``, the corrected

@@ -11,12 +11,12 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from solver import axis, eos
+from solver import axis, eos, threads
 from solver.ghosts import V, X, Z
 from solver.kernel import f, w
 
 
-@njit(cache=True, parallel=True)
+@threads.kernel()
 def refresh_eos(rho, e, mat, mat_kind, mat_par, p, c, phase, sound):
     """p_i = p(rho_i, e_i) and, when ``sound``, c_i = c(rho_i, e_i) of each particle's material
     (docs/method.md §8), and the phase flag eos.phase_of(kind) of each particle."""
@@ -65,7 +65,7 @@ def max_displacement(y, r0, z0):
     return math.sqrt(best.max()) if n else 0.0
 
 
-@njit(cache=True, parallel=True)
+@threads.kernel()
 def shift(n, ext, ptr, nbr, h, dx0, coef, cap, z_m):
     """Particle shifting of delta+-SPH (docs/method.md §5):
     dr_i = -C Ma (2h)^2 sum_j [1 + R (W_ij / W(dx))^n] grad_i W_ij V_j, R = 0.2, n = 4,

@@ -11,6 +11,8 @@ particle that strays beyond the box.
 import numpy as np
 from numba import njit, prange
 
+from solver import threads
+
 
 class Grid:
     """Cell grid: origin (x0, z0), cell side ``size`` and counts (nx, nz)."""
@@ -58,7 +60,7 @@ def build_cells(x, z, x0, z0, size, nx, nz):
     return start, order
 
 
-@njit(cache=True, parallel=True)
+@threads.kernel()
 def neighbour_lists(x, z, want, radius, start, order, x0, z0, size, nx, nz):
     """Compressed neighbour lists: for every particle i with ``want[i]``, the indices j != i with
     |x_i - x_j| < radius are ``nbr[ptr[i]:ptr[i+1]]`` (two passes over the 3x3 cell block of the

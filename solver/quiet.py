@@ -18,14 +18,15 @@ there is no gravity (``Stepper``); in a bubble scene the whole domain moves at o
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from solver import threads
 from solver.ghosts import C, P, RHO, VX, VZ
 
 TOL = 1.0e-9
 
 
-@njit(cache=True, parallel=True)
+@threads.kernel()
 def quiet(n, ext, ptr, nbr, tol):
     """Boolean mask of the quiet real particles (module docstring)."""
     vx, vz, d, p, c = ext[VX], ext[VZ], ext[RHO], ext[P], ext[C]

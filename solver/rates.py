@@ -56,7 +56,7 @@ import numpy as np
 from typing import NamedTuple
 from numba import njit, prange
 
-from solver import axis
+from solver import axis, threads
 from solver.eos import BUBBLE_GAS
 from solver.ghosts import RHO, VX, VZ, WALL, C, P, V, X, Z
 from solver.gradients import DIST, DRR, DRZ, FAST, L00, L01, L10, L11, PGR, PGZ, URR, URZ, UZR, UZZ, XI
@@ -182,7 +182,7 @@ def _artificial(i, j, dx, dz, r2, wx, wz, vdot, cbar, same, wall, d, g, h, prm):
     return visc * (2.0 * d[j] / (d[i] + d[j])), diff
 
 
-@njit(cache=True, parallel=True, fastmath=FAST)
+@threads.kernel(fastmath=FAST)
 def rates(n, ext, ph, kind, ptr, nbr, g, h, prm, skip):
     """Pass 2: time derivatives of the state rows (r, z, u_r, u_z, rho, e) of the real
     particles (P-2), as one (6, n) array; G from pass 1, ``prm`` a Params bundle (module

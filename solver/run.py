@@ -23,7 +23,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from solver import bubbles, probes
+from solver import bubbles, probes, threads
 from solver.build import build
 from solver.model import Model, Particles
 from solver.sink import BUBBLE_VARIABLES, DIAGNOSTIC_VARIABLES, GAUGE_VARIABLES, TIME_RTOL, jsonable, run_layout
@@ -189,8 +189,16 @@ def layout(model: Model) -> dict[str, Any]:
 
 
 def run_sph(model: Model, sink, progress: Callable | None = None, should_stop: Callable | None = None) -> dict:
-    """Advance ``model`` to t_end (see the module docstring). Raises SolverError on blow-up,
-    after ``sink.finish("failed", message)``."""
+    """Advance ``model`` to t_end (see the module docstring) with the parallel or the serial
+    kernels, whichever ``threads.choose`` picks for its length (recorded in the build
+    attributes as ``parallel``). Raises SolverError on blow-up, after ``sink.finish("failed",
+    message)``."""
+    parallel = model.info["parallel"] = threads.choose(model)
+    with threads.use(parallel):
+        return _advance(model, sink, progress, should_stop)
+
+
+def _advance(model: Model, sink, progress: Callable | None, should_stop: Callable | None) -> dict:
     case = model.case
     t_end = case.time.t_end
     stepper = Stepper(model)

@@ -8,8 +8,9 @@ from tests.servers import SPH, TOKEN, Server
 
 @pytest.fixture(scope="session")
 def sph_compiled():
-    """Compile (or load from Numba's cache) the SPH kernels once, in this process, so that the
-    workers started by the tests load them from the cache instead of compiling them each."""
+    """Compile (or load from Numba's cache) the SPH kernels of a short run once, in this process, so
+    that the workers started by the tests load them from the cache instead of compiling them
+    each: the serial twins, which a run as short as the tests' takes (solver/threads.py)."""
     import cases
     import solver
 

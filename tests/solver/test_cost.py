@@ -32,8 +32,8 @@ def test_estimated_steps_within_1_5x_of_a_real_run(name, overrides):
 
 
 def test_step_cost_is_measured_once_per_process(sph_compiled):
-    first = cost.step_cost("shock")
-    assert first[0] >= 0 and first[1] > 0 and cost.step_cost("shock") == first
+    first = cost.step_cost("shock", "rk4", False)  # the serial twins: what sph_compiled's short run compiles
+    assert first[0] >= 0 and first[1] > 0 and cost.step_cost("shock", "rk4", False) == first
 
 
 def _convergence_rows(config: str) -> dict[int, dict[str, list[float]]]:
