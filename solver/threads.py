@@ -75,14 +75,16 @@ def payback_s(threads: int) -> float:
 def choose(model) -> bool:
     """Whether a run of a built model uses the parallel twins: when its serial stepping would
     take longer than ``payback_s`` of Numba's thread count. That is estimated from about below,
-    N steps x ``SERIAL_STEP_S`` x (RHS per step)/4 with N the fluid particles built and steps =
+    N steps x ``SERIAL_STEP_S`` x (RHS per step)/(RK4's) with N the fluid particles built and steps =
     t_end c_w/(C_CFL h), the water's sound speed c_w the least signal speed of the step rule
     (docs/method.md §10): no fast tier is run for the choice, and a run resumed from a
     checkpoint takes the same path as the run it continues."""
+    from solver.cost import RHS_PER_STEP
+
     case = model.case
     steps = case.time.t_end * model.sponge["c"] / (case.time.cfl * model.h)
-    rhs = {"rk4": 4, "pc": 2}[case.integrator()]
-    return not model.info["n_fluid"] * steps * SERIAL_STEP_S * rhs / 4 < payback_s(numba.get_num_threads())
+    rhs = RHS_PER_STEP[case.integrator()] / RHS_PER_STEP["rk4"]
+    return not model.info["n_fluid"] * steps * SERIAL_STEP_S * rhs < payback_s(numba.get_num_threads())
 
 
 @contextlib.contextmanager
