@@ -29,7 +29,9 @@ spherical boundary imposes. Rows labelled -aX run with numerics.alpha = X (ALPHA
 ladder), the others with the library case's alpha; rows labelled -swN with numerics.alpha_switch
 (the compression switch, docs/method.md §4) and numerics.alpha_min = N, the others without it (a
 constant alpha); rows labelled -cav with water.cavitation_pressure = 2339 Pa (the one-fluid cut-off
-at the vapour pressure, docs/method.md §8), the others with the law's tension. Rows saved before the mean
+at the vapour pressure by the water's local mean, docs/method.md §8), rows labelled -cav-particle
+with the per-particle form it replaced (runs saved by the code before it; this script no longer
+makes them), the others with the law's tension. Rows saved before the mean
 gas pressure was recorded show nan in its column.
 
 Usage: .venv/bin/python benchmarks/bubble_single.py [run] [--only LABEL,...] [--set key.path=value ...]
@@ -284,7 +286,9 @@ def report() -> None:
     L = ["Errors against Keller-Miksis of the same initial state at c = 1480 m/s (physical water), and in brackets at "
          "the run's own c (model-consistent); dx = 1 mm unless the label says; -aX: numerics.alpha = X, else the "
          "library case's; -swN: the compression switch with numerics.alpha_min = N; -cav: "
-         "water.cavitation_pressure = 2339 Pa (the cut-off at the vapour pressure); nan: not recorded by that run",
+         "water.cavitation_pressure = 2339 Pa (the cut-off at the vapour pressure, by the water's local mean); "
+         "-cav-particle: the same by each particle's own pressure, the form before solver/cavitation.py (saved runs "
+         "of that code); nan: not recorded by that run",
          head]
     for k in order:
         m = metas[k]

@@ -209,7 +209,7 @@ class Water(_Strict):
     )
     cavitation_pressure: float | None = Field(
         None, ge=-1.0e9, le=1.0e7,
-        description="pressure at which water cavitates, Pa: the equation of state's pressure is cut off there "
+        description="pressure at which water cavitates, Pa: the water's local mean pressure is held at or above it "
                     f"(one-fluid cavitation model; {VAPOUR_PRESSURE:g} Pa is the vapour pressure at 20 C); null "
                     "(default) keeps the equation of state's tension (docs/method.md §8)")
 

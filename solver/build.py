@@ -85,6 +85,15 @@ def materials(case, p_ref: float) -> tuple[np.ndarray, np.ndarray, dict]:
     return np.array(kinds, np.int64), np.array(pars), index
 
 
+def cavitation_of(kinds: np.ndarray, pars: np.ndarray) -> np.ndarray:
+    """Each material's p_cav for the SPH (solver/cavitation.py: by the water's local mean), taken
+    out of its EOS parameters, whose per-value cut-off (eos.pressure) the 1-D tier's cells keep."""
+    water = (kinds == eos.TAIT) | (kinds == eos.MIE_GRUNEISEN)
+    out = np.where(water, pars[:, eos.CAVITATION], -np.inf)
+    pars[water, eos.CAVITATION] = -np.inf
+    return out
+
+
 def build(case) -> Model:
     """Assemble the model of a validated case (see the module docstring)."""
     dx = spacing(case)
@@ -93,6 +102,7 @@ def build(case) -> Model:
     p_ref = float(ambient_pressure(case, 0.0))
     r_max, z_min, z_max, width, z_m, walls = extents(case, dx)
     kinds, pars, index = materials(case, p_ref)
+    cavitation = cavitation_of(kinds, pars)
     r, z, sphere = _fluid_lattice(case, dx, r_max, z_min, z_max)
     gas = [GasCells(case, b, dx) for b in case.bubbles]
     mat, bubble = _bodies(case, r, z, index, dx, gas)
@@ -128,6 +138,7 @@ def build(case) -> Model:
         h=h,
         mat_kind=kinds,
         mat_par=pars,
+        cavitation=cavitation,
         wall_r=wr,
         wall_z=wz,
         wall_mat=np.full(wr.shape[0], index["water"], np.int64),

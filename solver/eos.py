@@ -17,8 +17,10 @@ Parameter layouts (index: meaning):
   0.30 (docs/method.md §8; Dobratz & Crawford, LLNL Explosives Handbook).
 * ``TAIT`` (P-7): 0 rho0, 1 c0 (artificial sound speed), 2 gamma (7.15), 3 p_b (background),
   7 p_cav.
-* Water (both laws) cavitates at p_cav (``CAVITATION``, slot 7): its pressure is max(p_EOS, p_cav),
-  the one-fluid cut-off model (docs/method.md §8); -inf keeps the law's tension.
+* Water (both laws) cavitates at p_cav (``CAVITATION``, slot 7): ``pressure`` gives max(p_EOS, p_cav),
+  the one-fluid cut-off model (docs/method.md §8), on a value that is a mean already (a cell of the
+  1-D tier); -inf keeps the law's tension. The SPH takes p_cav out of the slot and cuts its
+  particles' noisy pressures by their local mean instead (solver/cavitation.py).
 * ``POLYTROPIC`` (P-8): 0 rho_g0, 1 p_g0, 2 gamma (1.25).
 
 The Grueneisen term is written with E = rho0 e (energy per unit reference volume): the paper's

@@ -84,6 +84,7 @@ class Model:
     h: float
     mat_kind: np.ndarray  # (n_mat,) int64, solver.eos kinds
     mat_par: np.ndarray  # (n_mat, NPAR) float64
+    cavitation: np.ndarray  # (n_mat,) p_cav of each water material, -inf elsewhere (solver/cavitation.py)
     wall_r: np.ndarray
     wall_z: np.ndarray
     wall_mat: np.ndarray  # material whose inverse EOS gives the wall density

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from solver import axis, farfield, ghosts, gradients, kernel, motion, neighbours, quiet, rates, sponge, vas
+from solver import axis, cavitation, farfield, ghosts, gradients, kernel, motion, neighbours, quiet, rates, sponge, vas
 from solver.model import Model
 
 SHIFT_CAP = 0.1  # largest shift per step, in dx (keeps shifting a small correction, docs/method.md §5)
@@ -91,6 +91,7 @@ class Stepper:
         self.n_rebuilds = 0
         self.vas = vas.Params.of(model, self.h)
         self.boundary = farfield.Boundary(model) if model.sphere else None
+        self.cavitates = bool(np.isfinite(model.cavitation).any())
         self.records = self.boundary is not None or (model.sponge["far_field"] and model.sponge["walls"])
         if self.records and model.far_field["t"].size == 0:
             farfield.record(model, model.t)
@@ -98,7 +99,8 @@ class Stepper:
     # -- one evaluation -------------------------------------------------------------------------
     def stage(self, y: np.ndarray, sound: bool = True) -> Stage:
         """EOS refresh of the real particles, then the extended arrays for the state ``y``
-        (reusing the current neighbour lists while they are valid) with the wall states.
+        (reusing the current neighbour lists while they are valid), the cavitation lift of the
+        water (solver/cavitation.py) and the wall states.
         ``sound = False`` keeps the sound speeds of the step's first stage: the later RK stages use
         them in the delta-term and viscosity coefficients (c changes by far less than the CFL margin
         within a step), which saves a third of the EOS cost (measured 0.4 of 2.3 us per particle
@@ -114,6 +116,8 @@ class Stepper:
             self.n_rebuilds += 1
         else:
             ghosts.fill(s.ext, s.ph, s.kind, s.src, s.sr, s.sz, y, P.p, P.c, P.m, self.phase, m.z_mirror)
+        if self.cavitates:
+            cavitation.apply(s, P.p, P.mat, m.cavitation, self.h)
         if m.wall_r.shape[0]:
             ghosts.wall_state(s.ext, s.kind, s.ptr, s.nbr, self.h, m.gravity, m.wall_mat, m.mat_kind,
                               m.mat_par, m.p_ref, m.case.water.rho0, m.dx)

@@ -1,0 +1,76 @@
+"""Cavitation by the water's local mean (solver/cavitation.py, docs/method.md §8)."""
+
+import numpy as np
+import pytest
+
+from solver import eos, kernel
+from solver.ghosts import MIRROR, P as PRESSURE
+from solver.step import Stepper
+
+P_CAV = 2339.0
+# a small water box on the axis (mirrors) with walls: every kind of neighbour a water particle has
+BOX = {"domain.r_max": 0.2, "domain.z_min": -0.1, "domain.z_max": 0.1, "domain.walls": ["outer"],
+       "resolution.dx": 0.01, "domain.sponge": 0.02, "time.t_end": 1e-5, "gauges.0.r": 0.05}
+
+
+def staged(water_model, pressure):
+    """The stage of a water box whose particle i has the law's pressure ``pressure(r, z, parity)``
+    (parity: the lattice checkerboard, +1 or -1), with water.cavitation_pressure = P_CAV; the
+    particles' pressure after the stage, their law's pressure, and the stage."""
+    model = water_model(BOX)
+    P = model.parts
+    parity = np.where((np.round(P.r / model.dx - 0.5) + np.round(P.z / model.dx - 0.5)) % 2 == 0, 1.0, -1.0)
+    law = pressure(P.r, P.z, parity)
+    kind, par = model.mat_kind[0], model.mat_par[0]
+    P.y[4] = [eos.density(kind, par, p, 0.0) for p in law]
+    model.cavitation[0] = P_CAV
+    stepper = Stepper(model)
+    stage = stepper.stage(P.y)
+    return P.p.copy(), np.array([eos.law(kind, par, rho, 0.0) for rho in P.y[4]]), stage
+
+
+def stage_h(water_model) -> float:
+    return water_model(BOX).h
+
+
+def test_water_whose_local_mean_lies_above_p_cav_is_not_touched(water_model):
+    """A checkerboard of +-200 kPa about p_cav + 100 kPa: half the particles lie below p_cav, which
+    a per-particle cut-off would clip (raising the mean by ~50 kPa); their local mean does not."""
+    p, law, _ = staged(water_model, lambda r, z, s: P_CAV + 1.0e5 + 2.0e5 * s)
+    assert (law < P_CAV).mean() > 0.4
+    assert np.array_equal(p, law)
+
+
+def test_water_in_tension_is_lifted_to_a_local_mean_of_p_cav(water_model):
+    """Uniform water at p_cav - 1 MPa: every particle is lifted by 1 MPa (the Shepard mean of a
+    uniform field is the field, to round-off), its mirrors with it."""
+    p, law, stage = staged(water_model, lambda r, z, s: np.full_like(r, P_CAV - 1.0e6))
+    assert np.all(np.abs(p - P_CAV) <= 1e-9 * 1.0e6)
+    mirror = stage.kind == MIRROR
+    assert mirror.any()
+    assert np.array_equal(stage.ext[PRESSURE, mirror], p[stage.src[mirror]])
+    assert np.array_equal(stage.ext[PRESSURE, : stage.n], p)
+
+
+@pytest.mark.parametrize("amplitude", [2.0e5, 5.0e5])
+def test_noisy_water_in_tension_keeps_its_noise_about_a_mean_of_p_cav(water_model, amplitude):
+    """A checkerboard of +-A about p_cav - 1 MPa: inside the box, where a particle's kernel covers
+    a full lattice, its lift is 1 MPa - s_i A k with k = sum_j s_j W_ij / sum_j W_ij the kernel's
+    own residual of a checkerboard (computed here from solver.kernel.w on the lattice): the
+    particles keep their differences less that residual. The checkerboard's volumes V = m/(2 pi r
+    rho) differ by +-A/(rho c^2) ~ 2e-4, which moves the mean of the 1 MPa field by ~200 Pa:
+    the tolerance is 5e-3 A."""
+    p, law, stage = staged(water_model, lambda r, z, s: P_CAV - 1.0e6 + amplitude * s)
+    model_dx, h = 0.01, stage_h(water_model)
+    offsets = np.arange(-6, 7)
+    i, j = np.meshgrid(offsets, offsets)
+    d = np.hypot(i, j) * model_dx
+    sign = np.where((i + j) % 2 == 0, 1.0, -1.0)
+    weight = np.array([kernel.w(x, h) if x < 2 * h else 0.0 for x in d.ravel()]).reshape(d.shape)
+    residual = np.sum(sign * weight) / np.sum(weight)
+    r, z = stage.ext[0, : stage.n], stage.ext[1, : stage.n]
+    inside = (r > 2 * h + model_dx) & (r < BOX["domain.r_max"] - 2 * h - model_dx) & (np.abs(z) < 0.1 - 2 * h - model_dx)
+    assert inside.sum() > 10
+    s_i = np.sign(law - (P_CAV - 1.0e6))
+    expected = 1.0e6 - s_i * amplitude * residual
+    assert np.all(np.abs((p - law)[inside] - expected[inside]) <= 5e-3 * amplitude)
