@@ -1,16 +1,15 @@
 """The step's parallel kernels, each compiled twice from one source: parallel, and a serial twin.
 
-Numba compiles a ``parallel=True`` kernel 2-4.6 x slower than the same source without it (its
-parfor passes), ~13 s more over the kernels of a step, and on a first run that compilation is
-most of the wait (benchmarks/threads.txt, cold_start.txt). The parallel twins step faster at any
-thread count, 1.16-1.41 x on one thread and 1.5-2.35 x on two (Numba compiles a parallel loop's
-body as a function of its own, which LLVM optimises better here; cause not isolated). So a run
-picks once, at its start (``choose``), the serial twins when it is too short to pay back the
-parallel twins' compilation on its thread count (``payback_s``), the parallel ones otherwise.
-The choice depends on the case and the thread count only, not on what the cache holds: the
-same run takes the same path on every machine. In the serial twin ``prange`` is ``range``;
-every kernel's loop writes only its own particle's entries, so both give the same numbers,
-bit for bit except pass 2 (``rates``), whose fused sums LLVM contracts differently under
+Numba compiles a ``parallel=True`` kernel several times slower than the same source without it
+(its parfor passes), and on a first run that compilation is most of the wait; the parallel twins
+step faster at any thread count, even one (Numba compiles a parallel loop's body as a function of
+its own, which LLVM optimises better here; cause not isolated). So a run picks once, at its start
+(``choose``), the serial twins when it is too short to pay back the parallel twins' compilation
+on its thread count (``payback_s``), the parallel ones otherwise (benchmarks/threads.txt,
+cold_start.txt). The choice depends on the case and the thread count only, not on what the cache
+holds: the same run takes the same path on every machine. In the serial twin ``prange`` is
+``range``; every kernel's loop writes only its own particle's entries, so both give the same
+numbers, bit for bit except pass 2 (``rates``), whose fused sums LLVM contracts differently under
 fastmath: the same rates to round-off (tests/solver/test_threads.py).
 """
 
@@ -47,7 +46,7 @@ class Twin:
         twin.__qualname__ = f"{py_func.__qualname__}_serial"
         twin.__doc__ = py_func.__doc__
         # Numba compiles a parallel loop's body with NumPy's error model (a division by zero gives
-        # inf, not an exception): the twin does too, for the same numbers and the same speed
+        # inf, not an exception): the twin does too, for the same numbers
         self.serial = njit(cache=True, error_model="numpy", **options)(twin)
         self.__doc__, self.__name__, self.__qualname__ = py_func.__doc__, py_func.__name__, py_func.__qualname__
         self.__module__ = py_func.__module__
