@@ -197,7 +197,7 @@ def kernels_cached(parallel: bool) -> bool:
     return all(f.cached(parallel) for f in (rates.rates, gradients.renormalise))
 
 
-def step_cost(scene: str, integrator: str = "rk4", parallel: bool = True) -> tuple[float, float] | None:
+def step_cost(scene: str, integrator: str, parallel: bool) -> tuple[float, float] | None:
     """(a, b): the seconds of one step of N fluid particles are a + b N on this machine, for a
     scene kind ("shock", "bubble"), an integrator and the parallel or serial kernels
     (solver/threads.py), measured once per process on the two probes of ``PROBES`` (module

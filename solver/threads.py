@@ -73,7 +73,7 @@ def payback_s(threads: int) -> float:
 
 def choose(model) -> bool:
     """Whether a run of a built model uses the parallel twins: when its serial stepping would
-    take longer than ``payback_s`` of Numba's thread count. That is estimated from about below,
+    take longer than ``payback_s`` of Numba's thread count. That time is a rough lower bound,
     N steps x ``SERIAL_STEP_S`` x (RHS per step)/(RK4's) with N the fluid particles built and steps =
     t_end c_w/(C_CFL h), the water's sound speed c_w the least signal speed of the step rule
     (docs/method.md §10): no fast tier is run for the choice, and a run resumed from a

@@ -16,7 +16,7 @@ BOX = {"domain.r_max": 0.2, "domain.z_min": -0.1, "domain.z_max": 0.1, "domain.w
 def staged(water_model, pressure):
     """The stage of a water box whose particle i has the law's pressure ``pressure(r, z, parity)``
     (parity: the lattice checkerboard, +1 or -1), with water.cavitation_pressure = P_CAV; the
-    particles' pressure after the stage, their law's pressure, and the stage."""
+    particles' pressure after the stage, their law's pressure, the stage and the model."""
     model = water_model(BOX)
     P = model.parts
     parity = np.where((np.round(P.r / model.dx - 0.5) + np.round(P.z / model.dx - 0.5)) % 2 == 0, 1.0, -1.0)
@@ -26,17 +26,13 @@ def staged(water_model, pressure):
     model.cavitation[0] = P_CAV
     stepper = Stepper(model)
     stage = stepper.stage(P.y)
-    return P.p.copy(), np.array([eos.law(kind, par, rho, 0.0) for rho in P.y[4]]), stage
-
-
-def stage_h(water_model) -> float:
-    return water_model(BOX).h
+    return P.p.copy(), np.array([eos.law(kind, par, rho, 0.0) for rho in P.y[4]]), stage, model
 
 
 def test_water_whose_local_mean_lies_above_p_cav_is_not_touched(water_model):
     """A checkerboard of +-200 kPa about p_cav + 100 kPa: half the particles lie below p_cav, which
     a per-particle cut-off would clip (raising the mean by ~50 kPa); their local mean does not."""
-    p, law, _ = staged(water_model, lambda r, z, s: P_CAV + 1.0e5 + 2.0e5 * s)
+    p, law, _, _ = staged(water_model, lambda r, z, s: P_CAV + 1.0e5 + 2.0e5 * s)
     assert (law < P_CAV).mean() > 0.4
     assert np.array_equal(p, law)
 
@@ -44,7 +40,7 @@ def test_water_whose_local_mean_lies_above_p_cav_is_not_touched(water_model):
 def test_water_in_tension_is_lifted_to_a_local_mean_of_p_cav(water_model):
     """Uniform water at p_cav - 1 MPa: every particle is lifted by 1 MPa (the Shepard mean of a
     uniform field is the field, to round-off), its mirrors with it."""
-    p, law, stage = staged(water_model, lambda r, z, s: np.full_like(r, P_CAV - 1.0e6))
+    p, law, stage, _ = staged(water_model, lambda r, z, s: np.full_like(r, P_CAV - 1.0e6))
     assert np.all(np.abs(p - P_CAV) <= 1e-9 * 1.0e6)
     mirror = stage.kind == MIRROR
     assert mirror.any()
@@ -60,16 +56,16 @@ def test_noisy_water_in_tension_keeps_its_noise_about_a_mean_of_p_cav(water_mode
     particles keep their differences less that residual. The checkerboard's volumes V = m/(2 pi r
     rho) differ by +-A/(rho c^2) ~ 2e-4, which moves the mean of the 1 MPa field by ~200 Pa:
     the tolerance is 5e-3 A."""
-    p, law, stage = staged(water_model, lambda r, z, s: P_CAV - 1.0e6 + amplitude * s)
-    model_dx, h = 0.01, stage_h(water_model)
+    p, law, stage, model = staged(water_model, lambda r, z, s: P_CAV - 1.0e6 + amplitude * s)
+    dx, h = model.dx, model.h
     offsets = np.arange(-6, 7)
     i, j = np.meshgrid(offsets, offsets)
-    d = np.hypot(i, j) * model_dx
+    d = np.hypot(i, j) * dx
     sign = np.where((i + j) % 2 == 0, 1.0, -1.0)
     weight = np.array([kernel.w(x, h) if x < 2 * h else 0.0 for x in d.ravel()]).reshape(d.shape)
     residual = np.sum(sign * weight) / np.sum(weight)
     r, z = stage.ext[0, : stage.n], stage.ext[1, : stage.n]
-    inside = (r > 2 * h + model_dx) & (r < BOX["domain.r_max"] - 2 * h - model_dx) & (np.abs(z) < 0.1 - 2 * h - model_dx)
+    inside = (r > 2 * h + dx) & (r < BOX["domain.r_max"] - 2 * h - dx) & (np.abs(z) < BOX["domain.z_max"] - 2 * h - dx)
     assert inside.sum() > 10
     s_i = np.sign(law - (P_CAV - 1.0e6))
     expected = 1.0e6 - s_i * amplitude * residual
