@@ -118,8 +118,7 @@ def overrides(spec: dict) -> dict:
             "water.eos": "tait" if spec["water"] == "tait" else "mie-gruneisen"}
     if spec.get("alpha") is not None:
         over["numerics.alpha"] = spec["alpha"]
-    if spec.get("cavitation") is not None:
-        over["water.cavitation_pressure"] = spec["cavitation"]
+    over["water.cavitation_pressure"] = spec.get("cavitation")  # null (the law's tension) unless -cav
     over["numerics.alpha_switch"] = spec.get("alpha_min") is not None  # constant alpha unless -swN
     if spec.get("alpha_min") is not None:
         over["numerics.alpha_min"] = spec["alpha_min"]

@@ -99,6 +99,12 @@ def cells() -> dict[str, tuple[str, dict]]:
     r0 = float(charge_radius(8.3))
     out["charge cut by the top wall"] = shock(**{"domain.size": "explicit", "domain.r_max": 1.0, "domain.z_min": -1.0,
                                                  "domain.z_max": 0.05})
+    surface = {"domain.size": "explicit", "domain.r_max": 10 * r0, "domain.z_min": -10 * r0, "domain.z_max": 2 * r0,
+               "domain.walls": ["outer", "bottom"], "environment.depth": 2 * r0, "time.t_end": 12 * r0 / 1480.0}
+    out["charge 2 radii below a free surface"] = shock(**surface)  # the surface's tension wave, cut at p_cav
+    out["the same, water without cut-off"] = shock(**surface, **{"water.cavitation_pressure": None})
+    out["charge 1.5 radii below a free surface"] = shock(**surface | {"domain.z_max": 1.5 * r0,
+                                                                     "environment.depth": 1.5 * r0})
     out["charge outside the domain"] = shock(**{"domain.size": "explicit", "domain.r_max": 1.0, "domain.z_min": 0.3,
                                                 "domain.z_max": 1.0, "gauges.0.z": 0.5})
     out["charges overlapping"] = shock(**{"charges": [{"mass": 8.3, "z": 0.0}, {"mass": 8.3, "z": 0.1}]})

@@ -193,7 +193,8 @@ class Environment(_Strict):
     g: float = Field(9.81, ge=0.0, le=100.0, description="gravitational acceleration, m/s^2")
 
 
-# Pa, the vapour pressure of water at 20 C: the cavitation pressure the library's pair cases set.
+
+# Pa, the vapour pressure of water at 20 C: the default cavitation pressure.
 VAPOUR_PRESSURE = 2339.0
 
 
@@ -208,10 +209,10 @@ class Water(_Strict):
         None, ge=1.0, le=5000.0, description="artificial sound speed of Tait water, m/s (default: rule in solver.eos)"
     )
     cavitation_pressure: float | None = Field(
-        None, ge=-1.0e9, le=1.0e7,
+        VAPOUR_PRESSURE, ge=-1.0e9, le=1.0e7,
         description="pressure at which water cavitates, Pa: the water's local mean pressure is held at or above it "
-                    f"(one-fluid cavitation model; {VAPOUR_PRESSURE:g} Pa is the vapour pressure at 20 C); null "
-                    "(default) keeps the equation of state's tension (docs/method.md §8)")
+                    f"(one-fluid cavitation model; default {VAPOUR_PRESSURE:g} Pa, the vapour pressure at 20 C); "
+                    "null keeps the equation of state's tension, which real water does not carry (docs/method.md §8)")
 
 
 class Charge(_Strict):
@@ -420,7 +421,8 @@ class Case(_Strict):
         p_cav = self.water.cavitation_pressure
         if p_cav is not None and p_cav >= self.environment.p_atm:
             raise ValueError(f"water.cavitation_pressure: {p_cav:g} Pa must lie below environment.p_atm "
-                             f"({self.environment.p_atm:g} Pa), or the water at rest would cavitate; null turns it off")
+                             f"({self.environment.p_atm:g} Pa), or the water at rest would cavitate; set it lower, "
+                             f"or null to keep the water's tension (the default is {VAPOUR_PRESSURE:g} Pa)")
         self._target()
         names = [g.name for g in self.gauges]
         if len(set(names)) != len(names):

@@ -131,7 +131,9 @@ def model_warnings(model) -> list[str]:
     not the free field's; bubbles whose lattice cells hold a volume whose equivalent radius is
     more than BUBBLE_RADIUS_WARN off the case's (solver.build, info["bubble_volume_ratio"]);
     several bubbles in water with no cavitation cut-off (docs/method.md §8: a pair's rebound tore
-    the water and blew up without one)."""
+    the water and blew up without one); a charge's water that ends at a free surface with no
+    cut-off (the surface's tension wave, benchmarks/shock_cavitation.txt), which only a case that
+    sets water.cavitation_pressure to null has."""
     ratios = getattr(model, "info", {}).get("bubble_volume_ratio", [])
     off = [(k, v, v ** (1.0 / 3.0) - 1.0) for k, v in enumerate(ratios)]
     off = [(k, v, dr) for k, v, dr in off if abs(dr) > BUBBLE_RADIUS_WARN]
@@ -142,8 +144,16 @@ def model_warnings(model) -> list[str]:
            f"as much{hint}" for k, ratio, dr in off]
     case = model.case
     if case.model == "sph" and len(case.bubbles) > 1 and case.water.cavitation_pressure is None:
-        out.append("water.cavitation_pressure is not set: where bubbles merge and rebound the water can stand in "
-                   "deep tension and tear, and a library pair blew up so without it; both pair cases set "
+        out.append("water.cavitation_pressure is null: where bubbles merge and rebound the water can stand in "
+                   "deep tension and tear, and a library pair blew up so without it; the default is "
+                   f"{VAPOUR_PRESSURE:g} Pa, the vapour pressure at 20 C (docs/method.md §8)")
+    dom = getattr(model, "info", {}).get("domain") or {"walls": ["outer", "bottom", "top"], "z_mirror": None}
+    free = [w for w in ("outer", "bottom", "top")
+            if w not in dom["walls"] and not (w == "bottom" and dom["z_mirror"] is not None)]
+    if case.model == "sph" and case.charges and case.water.cavitation_pressure is None and free:
+        out.append(f"domain.walls: the water ends without a wall at the {' and '.join(free)} side, a free surface "
+                   "that reflects the shock as a tension wave, and water.cavitation_pressure is null, so the water "
+                   "there carries that tension (tens of MPa) where real water cavitates; the default is "
                    f"{VAPOUR_PRESSURE:g} Pa, the vapour pressure at 20 C (docs/method.md §8)")
     return out + _gauge_warnings(model)
 

@@ -53,12 +53,10 @@ def _sph_bubble(case) -> dict:
     ladder = LADDERS["sph-bubble-mg" if mg else "sph-bubble"]
     differs = (["water.tait_c0"] if case.water.tait_c0 is not None and not mg else []) + [
         k for k, v in BUBBLE_NUMERICS.items() if _get(case, k) != v]
-    if case.water.cavitation_pressure is not None:
-        differs.append("water.cavitation_pressure")
     if differs:
         notes.append(f"measured in {'Mie-Grueneisen water' if mg else 'Tait water at its artificial sound speed'} "
-                     f"with the library's viscosity and no cavitation; this case sets {', '.join(differs)} "
-                     "otherwise (benchmarks/bubble_single.txt has viscosity and cavitation rows)")
+                     f"with the library's viscosity; this case sets {', '.join(differs)} "
+                     "otherwise (benchmarks/bubble_single.txt has viscosity rows)")
     for k, b in enumerate(case.bubbles):
         p_inf = float(ambient_pressure(case, b.z))
         ratio = b.pressure / p_inf if p_inf > 0.0 else math.inf  # a scene at zero ambient pressure

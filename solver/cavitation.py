@@ -51,7 +51,10 @@ def lift(n, ext, ph, kind, ptr, nbr, h, mat, p_cav):
 
 def apply(stage, p, mat, p_cav, h) -> None:
     """Add the lift to the real particles' pressure ``p`` and to the extended arrays, real and
-    mirror entries alike."""
+    mirror entries alike. Where no particle's pressure lies below its p_cav no mean does, and the
+    lift is zero everywhere: it is skipped (a wave in still water stays above p_cav)."""
+    if not (p < p_cav[mat]).any():
+        return
     up = lift(stage.n, stage.ext, stage.ph, stage.kind, stage.ptr, stage.nbr, h, mat, p_cav)
     p += up
     mirror = stage.kind == MIRROR

@@ -127,13 +127,15 @@ def _dp_drho(kind, par, rho, e):
 
 @njit(cache=True)
 def sound_speed(kind, par, rho, e):
-    """Isentropic sound speed of the law, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho with p =
-    ``law`` (docs/method.md §8): cavitated water keeps its liquid's c, which the time step and the
-    dissipation scale with, as Tait's analytic dp/drho always did.
+    """Isentropic sound speed, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho with the law's dp/drho and
+    the pressure that does the work, ``pressure`` (docs/method.md §8): cavitated water keeps its
+    liquid's stiffness, which the time step, the dissipation and the interface impedance scale
+    with, and its isentrope follows the cut-off pressure, not the law's tension, whose (p/rho^2)
+    term makes Mie-Grueneisen's c^2 negative in deep tension.
 
     Floored at 1 % of the material's reference sound speed scale so that a particle in deep
     tension never gets an imaginary or zero speed (the time step would then ignore it)."""
-    p = law(kind, par, rho, e)
+    p = pressure(kind, par, rho, e)
     c2 = _dp_drho(kind, par, rho, e) + p / (rho * rho) * _dp_de(kind, par, rho)
     floor = 1.0e-4 * _dp_drho(kind, par, par[0], 0.0)
     if c2 < floor:

@@ -70,3 +70,27 @@ def test_noisy_water_in_tension_keeps_its_noise_about_a_mean_of_p_cav(water_mode
     s_i = np.sign(law - (P_CAV - 1.0e6))
     expected = 1.0e6 - s_i * amplitude * residual
     assert np.all(np.abs((p - law)[inside] - expected[inside]) <= 5e-3 * amplitude)
+
+
+def test_a_charge_below_a_free_surface_without_a_cut_off_is_warned():
+    """A shock case whose water keeps its tension (water.cavitation_pressure = null) and ends at a
+    free surface, whose reflection puts it in tension, is warned, naming the field; not with the
+    default cut-off, nor in a walled or auto-sized domain, nor for a free bottom replaced by a
+    symmetry plane."""
+    import cases
+    from service.checks import model_warnings
+    from service.runner import build
+
+    coarse = {"resolution.particles_per_radius": 2, "domain.size": "explicit", "domain.r_max": 1.0,
+              "domain.z_min": -1.0, "domain.z_max": 0.3, "water.cavitation_pressure": None}
+
+    def warned(over):
+        return [w for w in model_warnings(build(cases.load("shock-tnt-8.3kg", {**coarse, **over})))
+                if "free surface" in w]
+
+    [warning] = warned({"domain.walls": ["outer", "bottom"]})
+    assert "top side" in warning and "water.cavitation_pressure" in warning
+    assert not warned({"domain.walls": ["outer", "bottom"], "water.cavitation_pressure": 2339.0})
+    assert not warned({})
+    assert not warned({"domain.size": "auto"})
+    assert not warned({"domain.walls": ["outer", "top"], "domain.z_min": 0.0, "domain.mirror_z": 0.0})

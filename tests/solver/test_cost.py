@@ -126,8 +126,7 @@ def test_the_bubble_lattice_volume_is_cheap_and_tends_to_the_sphere():
 
 def test_a_bubble_in_physical_water_gets_the_band_measured_in_physical_water():
     """The SPH bubble band is the ladder of the case's water law: Mie-Grueneisen rows for a case in
-    Mie-Grueneisen water (no note that its water differs), the Tait rows otherwise; a case with a
-    cavitation cut-off is told that the ladders ran without one."""
+    Mie-Grueneisen water (no note that its water differs), the Tait rows otherwise."""
     over = {"resolution.dx": 1.0e-3, "domain.shape": "sphere", "domain.radius": 0.06, "domain.mirror_z": 0.0,
             "environment.gravity": False}
     mg = accuracy.band(cases.load("bubble-single", {**over, "water.eos": "mie-gruneisen"}))
@@ -140,8 +139,6 @@ def test_a_bubble_in_physical_water_gets_the_band_measured_in_physical_water():
     for band, ladder in ((mg, "sph-bubble-mg"), (tait, "sph-bubble")):
         measured = ladders.LADDERS[ladder].levels[3.06]["min_radius"][0]  # carried to the lattice's bubble
         assert math.isclose(band["quantities"]["min_radius"]["low"], 100.0 * ((1 + measured / 100.0) * (1 + d) - 1))
-    cut = accuracy.band(cases.load("bubble-single", {**over, "water.cavitation_pressure": 2339.0}))
-    assert any("water.cavitation_pressure" in n for n in cut["notes"]), cut["notes"]
 
 
 def test_the_particles_that_vas_adds_to_the_expanding_products_are_counted():

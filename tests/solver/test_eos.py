@@ -1,5 +1,7 @@
 """Equations of state (docs/method.md §8): inverse round trips and the water shock Hugoniot."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -70,6 +72,7 @@ def test_water_cavitates_at_its_cut_off(name):
     wherever it gives more, p_cav wherever the law would put the water in deeper tension
     (docs/method.md §8)."""
     import cases
+    from cases.schema import VAPOUR_PRESSURE
     from solver.build import materials
 
     kind, par, rhos, energies = MATERIALS[name]
@@ -79,17 +82,28 @@ def test_water_cavitates_at_its_cut_off(name):
     cut = par.copy()
     cut[eos.CAVITATION] = 2339.0
     np.testing.assert_array_equal([eos.pressure(kind, cut, rho, 0.0) for rho in rhos], np.maximum(law, 2339.0))
-    # the cavitated water keeps its liquid's sound speed and inverse (the law's, not the flat cut's)
-    for rho in rhos:
-        assert eos.sound_speed(kind, cut, rho, 0.0) == eos.sound_speed(kind, par, rho, 0.0)
+    # the cavitated water keeps its liquid's stiffness (the law's dp/drho, not the flat cut's zero) on
+    # an isentrope of the cut pressure: c^2 = dp_law/drho + (p_cut/rho^2) dp/de, the liquid's own c
+    # above the cut; and its inverse is the law's
+    for rho, p in zip(rhos, law):
+        c2 = eos._dp_drho(kind, par, rho, 0.0) + max(p, 2339.0) / rho**2 * eos._dp_de(kind, par, rho)
+        assert math.isclose(eos.sound_speed(kind, cut, rho, 0.0) ** 2, max(c2, 1e-4 * eos._dp_drho(kind, par, par[0], 0.0)),
+                            rel_tol=1e-12)
+        if p > 2339.0:
+            assert eos.sound_speed(kind, cut, rho, 0.0) == eos.sound_speed(kind, par, rho, 0.0)
     assert eos.sound_speed(kind, cut, 0.95 * par[0], 0.0) > 0.5 * eos.sound_speed(kind, par, par[0], 0.0)
+    if kind == eos.MIE_GRUNEISEN:  # the law's tension term drives c^2 below zero (to the floor), the cut's not
+        c0 = eos.sound_speed(kind, par, par[0], 0.0)
+        assert eos.sound_speed(kind, par, 0.4 * par[0], 0.0) < 0.02 * c0 < 0.9 * c0 < eos.sound_speed(kind, cut, 0.4 * par[0], 0.0)
     for p in law[::10]:
         assert eos.density(kind, cut, p, 0.0) == eos.density(kind, par, p, 0.0)
-    # a case's water.cavitation_pressure reaches the water's parameters; without it the law's tension
+    # a case's water.cavitation_pressure reaches the water's parameters, the vapour pressure by
+    # default; null keeps the law's tension
     case = {"mie-gruneisen": "shock-tnt-8.3kg", "tait": "bubble-single"}[name]
-    set_ = materials(cases.load(case, {"water.cavitation_pressure": 2339.0}), 1.0e5)[1][0]
-    assert set_[eos.CAVITATION] == 2339.0
-    assert materials(cases.load(case), 1.0e5)[1][0][eos.CAVITATION] == -np.inf
+    set_ = materials(cases.load(case, {"water.cavitation_pressure": 5000.0}), 1.0e5)[1][0]
+    assert set_[eos.CAVITATION] == 5000.0
+    assert materials(cases.load(case), 1.0e5)[1][0][eos.CAVITATION] == VAPOUR_PRESSURE
+    assert materials(cases.load(case, {"water.cavitation_pressure": None}), 1.0e5)[1][0][eos.CAVITATION] == -np.inf
 
 
 def test_a_cavitation_pressure_above_the_atmosphere_is_refused():
@@ -97,3 +111,7 @@ def test_a_cavitation_pressure_above_the_atmosphere_is_refused():
 
     with pytest.raises(cases.CaseError, match="water.cavitation_pressure"):
         cases.load("bubble-single", {"water.cavitation_pressure": 2339.0, "environment.p_atm": 1000.0})
+    # the default too, and the message says how to turn it off
+    with pytest.raises(cases.CaseError, match=r"water.cavitation_pressure: 2339 Pa .*null"):
+        cases.load("shock-tnt-8.3kg", {"environment.p_atm": 1000.0})
+    assert cases.load("shock-tnt-8.3kg", {"environment.p_atm": 1000.0, "water.cavitation_pressure": None})
