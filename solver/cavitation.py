@@ -5,17 +5,18 @@ law's pressure over the water within 2h, the same lift for the particle's mirror
 Per particle, p = max(p_law, p_cav) clips the SPH noise below p_cav as well as the tension of
 the flow, and the mean of a clipped noise is a spurious pressure: with Tait water at an artificial
 c the density noise alone spans more than the ambient pressure. Lifting by the local mean caps
-the tension that the water as a continuum carries and leaves the noise about its mean.
+the tension that the water as a continuum carries and leaves the noise about its mean. A lifted
+particle's sound speed is that of its lifted pressure (``stiffen``).
 """
 
 import math
 
 import numpy as np
-from numba import prange
+from numba import njit, prange
 
 from solver import threads
-from solver.eos import LIQUID
-from solver.ghosts import MIRROR, P, V, WALL, X, Z
+from solver.eos import LIQUID, isentropic_sound_speed
+from solver.ghosts import C, MIRROR, P, V, WALL, X, Z
 from solver.kernel import w
 
 
@@ -49,10 +50,22 @@ def lift(n, ext, ph, kind, ptr, nbr, h, mat, p_cav):
     return out
 
 
-def apply(stage, p, mat, p_cav, h) -> None:
+@njit(cache=True)
+def stiffen(up, p, rho, e, mat, kinds, pars, c):
+    """c_i of each lifted water particle on the isentrope of its lifted pressure,
+    eos.isentropic_sound_speed(rho_i, e_i, p_i) (docs/method.md §8): its liquid's stiffness, not
+    the law's at its tension. Serial: an O(n) pass beside the lift's neighbour sums."""
+    for i in range(up.shape[0]):
+        if up[i] > 0.0:
+            c[i] = isentropic_sound_speed(kinds[mat[i]], pars[mat[i]], rho[i], e[i], p[i])
+
+
+def apply(stage, p, c, y, mat, kinds, pars, p_cav, h, sound) -> None:
     """Add the lift to the real particles' pressure ``p`` and to the extended arrays, real and
-    mirror entries alike. Where no particle's pressure lies below its p_cav no mean does, and the
-    lift is zero everywhere: it is skipped (a wave in still water stays above p_cav)."""
+    mirror entries alike, and, when ``sound`` (the stage that computes the sound speeds), give
+    the lifted particles the sound speed of their lifted pressure (``stiffen``). Where no
+    particle's pressure lies below its p_cav no mean does, and the lift is zero everywhere: it is
+    skipped (a wave in still water stays above p_cav)."""
     if not (p < p_cav[mat]).any():
         return
     up = lift(stage.n, stage.ext, stage.ph, stage.kind, stage.ptr, stage.nbr, h, mat, p_cav)
@@ -60,3 +73,7 @@ def apply(stage, p, mat, p_cav, h) -> None:
     mirror = stage.kind == MIRROR
     stage.ext[P, : stage.n] += up
     stage.ext[P, mirror] += up[stage.src[mirror]]
+    if sound:
+        stiffen(up, p, y[4], y[5], mat, kinds, pars, c)
+        stage.ext[C, : stage.n] = c
+        stage.ext[C, mirror] = c[stage.src[mirror]]

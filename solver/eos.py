@@ -126,21 +126,26 @@ def _dp_drho(kind, par, rho, e):
 
 
 @njit(cache=True)
-def sound_speed(kind, par, rho, e):
-    """Isentropic sound speed, c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho with the law's dp/drho and
-    the pressure that does the work, ``pressure`` (docs/method.md §8): cavitated water keeps its
-    liquid's stiffness, which the time step, the dissipation and the interface impedance scale
-    with, and its isentrope follows the cut-off pressure, not the law's tension, whose (p/rho^2)
-    term makes Mie-Grueneisen's c^2 negative in deep tension.
+def isentropic_sound_speed(kind, par, rho, e, p):
+    """c^2 = (dp/drho)_e + (p/rho^2)(dp/de)_rho with the law's derivatives and ``p`` the pressure
+    that does the work on the particle (docs/method.md §8): the law's own, or for cavitated water
+    the cut-off's, whose isentrope keeps the liquid's stiffness where the law's tension term
+    would make Mie-Grueneisen's c^2 negative.
 
     Floored at 1 % of the material's reference sound speed scale so that a particle in deep
     tension never gets an imaginary or zero speed (the time step would then ignore it)."""
-    p = pressure(kind, par, rho, e)
     c2 = _dp_drho(kind, par, rho, e) + p / (rho * rho) * _dp_de(kind, par, rho)
     floor = 1.0e-4 * _dp_drho(kind, par, par[0], 0.0)
     if c2 < floor:
         c2 = floor
     return math.sqrt(c2)
+
+
+@njit(cache=True)
+def sound_speed(kind, par, rho, e):
+    """Isentropic sound speed at the material's pressure ``pressure`` (water's cut off at p_cav
+    where its parameters carry one, the 1-D tier's cells)."""
+    return isentropic_sound_speed(kind, par, rho, e, pressure(kind, par, rho, e))
 
 
 @njit(cache=True)

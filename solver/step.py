@@ -117,7 +117,7 @@ class Stepper:
         else:
             ghosts.fill(s.ext, s.ph, s.kind, s.src, s.sr, s.sz, y, P.p, P.c, P.m, self.phase, m.z_mirror)
         if self.cavitates:
-            cavitation.apply(s, P.p, P.mat, m.cavitation, self.h)
+            cavitation.apply(s, P.p, P.c, y, P.mat, m.mat_kind, m.mat_par, m.cavitation, self.h, sound)
         if m.wall_r.shape[0]:
             ghosts.wall_state(s.ext, s.kind, s.ptr, s.nbr, self.h, m.gravity, m.wall_mat, m.mat_kind,
                               m.mat_par, m.p_ref, m.case.water.rho0, m.dx)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from solver import eos, kernel
-from solver.ghosts import MIRROR, P as PRESSURE
+from solver.ghosts import C, MIRROR, P as PRESSURE
 from solver.step import Stepper
 
 P_CAV = 2339.0
@@ -70,6 +70,28 @@ def test_noisy_water_in_tension_keeps_its_noise_about_a_mean_of_p_cav(water_mode
     s_i = np.sign(law - (P_CAV - 1.0e6))
     expected = 1.0e6 - s_i * amplitude * residual
     assert np.all(np.abs((p - law)[inside] - expected[inside]) <= 5e-3 * amplitude)
+
+
+def test_lifted_water_gets_the_sound_speed_of_its_lifted_pressure(water_model):
+    """Mie-Grueneisen water stretched to 0.45 rho0 (p_law ~ -1.2 GPa), where the law's own
+    isentrope has c^2 < 0 (c at its 1 % floor): lifted to p_cav, each particle's c is that of the
+    lifted pressure, eos.isentropic_sound_speed(rho, e, p), within 1 % of the liquid's at rest,
+    in the particle arrays and in the stage's real and mirror entries."""
+    model = water_model(BOX)
+    P = model.parts
+    kind, par = model.mat_kind[0], model.mat_par[0]
+    P.y[4] = 0.45 * par[0]
+    model.cavitation[0] = P_CAV
+    stage = Stepper(model).stage(P.y)
+    c0 = eos.sound_speed(kind, par, par[0], 0.0)
+    assert eos.sound_speed(kind, par, 0.45 * par[0], 0.0) < 0.02 * c0  # the law's: the floor
+    assert np.all(np.abs(P.p - P_CAV) <= 1e-9 * 1.2e9)
+    expected = [eos.isentropic_sound_speed(kind, par, r, x, q) for r, x, q in zip(P.y[4], P.y[5], P.p)]
+    np.testing.assert_array_equal(P.c, expected)
+    assert np.all(np.abs(P.c / c0 - 1.0) < 0.01)
+    mirror = stage.kind == MIRROR
+    assert np.array_equal(stage.ext[C, : stage.n], P.c)
+    assert np.array_equal(stage.ext[C, mirror], P.c[stage.src[mirror]])
 
 
 def test_a_charge_below_a_free_surface_without_a_cut_off_is_warned():
