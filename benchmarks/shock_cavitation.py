@@ -1,7 +1,8 @@
 """The water's cavitation cut-off (solver/cavitation.py, docs/method.md §8) on the shock stage,
 and what it costs a step.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/shock_cavitation.py    # prints shock_cavitation.txt
+    NUMBA_NUM_THREADS=1 python benchmarks/shock_cavitation.py         # prints shock_cavitation.txt
+    NUMBA_NUM_THREADS=1 python benchmarks/shock_cavitation.py cost    # one part: surface, box, cost
 
 * ``surface``: a 0.5 kg TNT charge 0.3 m below a free surface (the top of the domain has no wall;
   SPH water ends there), 5 particles per charge radius, gauges 0.15 and 0.05 m below the surface
@@ -19,7 +20,8 @@ and what it costs a step.
 * ``cost``: seconds per step with the lift and without it, on one Stepper, the two alternating
   (so both see the same state and load; the fastest repetition of each, the least disturbed by a
   shared machine), on the demo scene and on the library bubble at 1 mm, with the share of the
-  stages on which some water lay below p_cav (the others skip the lift).
+  stages on which some water lay below p_cav (the others skip the lift); and the bubble once more
+  with p_cav raised to P_ACTING, so that the lift acts on every stage: its cost where it acts.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ SURFACE = {"charges.0.mass": 0.5, "resolution.particles_per_radius": 5, "domain.
            "gauges": [{"name": n, "r": r, "z": z} for n, r, z in GAUGES]}
 DEMO = {"resolution.particles_per_radius": 5, "domain.size": "auto"}
 COST_STEPS, COST_REPS, WARM = 5, 9, 30
+P_ACTING = 1.0e5  # Pa: a p_cav just below p_atm, at which the SPH noise puts some water below it on every stage
 
 
 def run(name: str, over: dict):
@@ -97,6 +100,33 @@ def surface() -> None:
                  if any(bad) else ""))
     np.savez_compressed(HERE / "data" / "shock_cavitation.npz", t=t, none=res["none"][1], cut=res["cut-off"][1],
                         image=ref)
+    figure(HERE / "data" / "shock_cavitation.npz")
+
+
+def figure(npz: Path) -> None:
+    """shock_cavitation.png: each gauge's history without and with the cut-off and the image
+    reference, the pressure axis clipped to show the tension."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = np.load(npz)
+    fig, axes = plt.subplots(len(GAUGES), 1, figsize=(7.5, 2.6 * len(GAUGES)), sharex=True)
+    for k, (name, r, z) in enumerate(GAUGES):
+        ax = axes[k]
+        for key, label, style in (("image", "image-charge reference (linear)", ":"), ("none", "SPH, no cut-off", "-"),
+                                  ("cut", f"SPH, cut-off at {VAPOUR_PRESSURE:g} Pa", "-")):
+            ax.plot(d["t"] * 1e3, d[key][:, k] / 1e6, style, label=label)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylim(-100.0, 120.0)
+        ax.set_ylabel("p (MPa)")
+        ax.set_title(f"{name}: r = {r} m, {DEPTH - z:.2f} m below the surface", fontsize=9)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("t (ms)")
+    fig.suptitle(f"0.5 kg TNT {DEPTH} m below a free surface, 5 particles per radius", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(HERE / "shock_cavitation.png", dpi=110)
 
 
 def box() -> None:
@@ -117,8 +147,8 @@ def counting(fn, counts: dict, key: str):
     return wrapped
 
 
-def cost(name: str, over: dict) -> None:
-    st = Stepper(solver.build(cases.load(name, over | {"water.cavitation_pressure": VAPOUR_PRESSURE})))
+def cost(name: str, over: dict, p_cav: float = VAPOUR_PRESSURE) -> None:
+    st = Stepper(solver.build(cases.load(name, over | {"water.cavitation_pressure": p_cav})))
     for _ in range(WARM):
         st.step(1.0)
     counts = {"stages": 0, "lifts": 0}
@@ -134,21 +164,26 @@ def cost(name: str, over: dict) -> None:
             times[on].append((time.perf_counter() - t0) / COST_STEPS)
     cavitation.apply, cavitation.lift = apply, lift
     on, off = min(times[True]), min(times[False])
-    print(f"  {name} {over}: {st.model.parts.n} particles, at t = {st.model.t * 1e3:.3f} ms: "
+    print(f"  {name} {over}, p_cav {p_cav:g} Pa: {st.model.parts.n} particles, at t = {st.model.t * 1e3:.3f} ms: "
           f"{on * 1e3:.2f} ms per step with the lift, {off * 1e3:.2f} without ({on / off:.3f} x); the lift acted on "
           f"{counts['lifts']} of {counts['stages']} stages")
 
 
 def main() -> None:
+    parts = sys.argv[1:] or ["surface", "box", "cost"]
     print(provenance.line())
     print(__doc__.split("\n\n", 2)[2].rstrip())
-    print("\nsurface:")
-    surface()
-    print("\nbox:")
-    box()
-    print(f"\ncost (the fastest of {COST_REPS} x {COST_STEPS} steps each, after {WARM} steps):")
-    cost("shock-tnt-8.3kg", DEMO)
-    cost("bubble-single", {"resolution.dx": 1.0e-3})
+    if "surface" in parts:
+        print("\nsurface:")
+        surface()
+    if "box" in parts:
+        print("\nbox:")
+        box()
+    if "cost" in parts:
+        print(f"\ncost (the fastest of {COST_REPS} x {COST_STEPS} steps each, after {WARM} steps):")
+        cost("shock-tnt-8.3kg", DEMO)
+        cost("bubble-single", {"resolution.dx": 1.0e-3})
+        cost("bubble-single", {"resolution.dx": 1.0e-3}, P_ACTING)
 
 
 if __name__ == "__main__":

@@ -193,7 +193,6 @@ class Environment(_Strict):
     g: float = Field(9.81, ge=0.0, le=100.0, description="gravitational acceleration, m/s^2")
 
 
-
 # Pa, the vapour pressure of water at 20 C: the default cavitation pressure.
 VAPOUR_PRESSURE = 2339.0
 

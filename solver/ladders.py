@@ -113,13 +113,15 @@ LADDERS = {
     }),
     # the same in Mie-Grueneisen water (c = 1480 m/s): bubble_start_shape.txt's ranges at R0/dx 3.06
     # and 3.83 (three and two lattice starts: bubble_single.txt's sphere-4-mg-sw0.005 and -0.8mm rows
-    # among them), bubble_single.txt's -0.756mm and -0.6mm rows
+    # among them), bubble_single.txt's -0.756mm and -0.6mm rows; at 3.06 R_min down to the
+    # sphere-4-mg-sw0.005-cav row (the default cut-off, docs/method.md §8: that collapse scatters)
     "sph-bubble-mg": Ladder("benchmarks/bubble_start_shape.txt (ranges over the start's lattice cells), "
-                            "benchmarks/bubble_single.txt (sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm)",
+                            "benchmarks/bubble_single.txt (sphere-4-mg-sw0.005-0.756mm, sphere-4-mg-sw0.005-0.6mm, "
+                            "sphere-4-mg-sw0.005-cav)",
                             _bubble_scene("Mie-Grueneisen water (c = 1480 m/s)"),
                             "particles per bubble radius", {
         3.06: {"max_radius_time": (-3.0, -2.6), "max_radius": (-3.6, -3.3), "collapse_time": (-13.0, -2.2),
-               "min_radius": (-0.6, 13.0)},
+               "min_radius": (-19.4, 13.0)},
         3.83: {"max_radius_time": (-2.2, -2.0), "max_radius": (-2.5, -2.2), "collapse_time": (-1.2, -1.2),
                "min_radius": (5.7, 6.7)},
         4.05: {"max_radius_time": (-2.1, -2.1), "max_radius": (-2.2, -2.2), "collapse_time": (-1.3, -1.3),
