@@ -20,8 +20,8 @@ and what it costs a step.
 * ``cost``: seconds per step with the lift and without it, on one Stepper, the two alternating
   (so both see the same state and load; the fastest repetition of each, the least disturbed by a
   shared machine), on the demo scene and on the library bubble at 1 mm, with the share of the
-  stages on which some water lay below p_cav (the others skip the lift); and the bubble once more
-  with p_cav raised to P_ACTING, so that the lift acts on every stage: its cost where it acts.
+  stages on which some water lay below p_cav (the others skip the lift); and the lift's kernel
+  timed alone on the bubble's stage, its cost where it acts.
 """
 
 from __future__ import annotations
@@ -51,7 +51,6 @@ SURFACE = {"charges.0.mass": 0.5, "resolution.particles_per_radius": 5, "domain.
            "gauges": [{"name": n, "r": r, "z": z} for n, r, z in GAUGES]}
 DEMO = {"resolution.particles_per_radius": 5, "domain.size": "auto"}
 COST_STEPS, COST_REPS, WARM = 5, 9, 30
-P_ACTING = 1.0e5  # Pa: a p_cav just below p_atm, at which the SPH noise puts some water below it on every stage
 
 
 def run(name: str, over: dict):
@@ -147,8 +146,8 @@ def counting(fn, counts: dict, key: str):
     return wrapped
 
 
-def cost(name: str, over: dict, p_cav: float = VAPOUR_PRESSURE) -> None:
-    st = Stepper(solver.build(cases.load(name, over | {"water.cavitation_pressure": p_cav})))
+def cost(name: str, over: dict) -> None:
+    st = Stepper(solver.build(cases.load(name, over | {"water.cavitation_pressure": VAPOUR_PRESSURE})))
     for _ in range(WARM):
         st.step(1.0)
     counts = {"stages": 0, "lifts": 0}
@@ -164,9 +163,34 @@ def cost(name: str, over: dict, p_cav: float = VAPOUR_PRESSURE) -> None:
             times[on].append((time.perf_counter() - t0) / COST_STEPS)
     cavitation.apply, cavitation.lift = apply, lift
     on, off = min(times[True]), min(times[False])
-    print(f"  {name} {over}, p_cav {p_cav:g} Pa: {st.model.parts.n} particles, at t = {st.model.t * 1e3:.3f} ms: "
+    print(f"  {name} {over}: {st.model.parts.n} particles, at t = {st.model.t * 1e3:.3f} ms: "
           f"{on * 1e3:.2f} ms per step with the lift, {off * 1e3:.2f} without ({on / off:.3f} x); the lift acted on "
           f"{counts['lifts']} of {counts['stages']} stages")
+
+
+def acting(name: str, over: dict) -> None:
+    """The lift's kernel timed alone on a step's stage (what every right-hand side pays where some
+    water lies below p_cav), against the whole step, alternating."""
+    st = Stepper(solver.build(cases.load(name, over)))
+    for _ in range(WARM):
+        st.step(1.0)
+    m = st.model
+    lift, step = [], []
+    for _ in range(COST_REPS):
+        s = st.stage(m.parts.y)  # the stage of the present state (a split or merge forgets the last)
+        p_cav = np.where(np.isfinite(m.cavitation), m.parts.p.max(), -np.inf)  # every water particle below it
+        t0 = time.perf_counter()
+        for _ in range(COST_STEPS):
+            cavitation.lift(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, st.h, m.parts.mat, p_cav)
+        lift.append((time.perf_counter() - t0) / COST_STEPS)
+        t0 = time.perf_counter()
+        for _ in range(COST_STEPS):
+            st.step(1.0)
+        step.append((time.perf_counter() - t0) / COST_STEPS)
+    per_step = 4 if st.integrator == "rk4" else 2
+    print(f"  {name} {over}: the lift's kernel {min(lift) * 1e3:.2f} ms a call, {per_step} calls a step "
+          f"({st.integrator}) against {min(step) * 1e3:.2f} ms a step: {100 * per_step * min(lift) / min(step):.1f} % "
+          "where it acts")
 
 
 def main() -> None:
@@ -183,7 +207,7 @@ def main() -> None:
         print(f"\ncost (the fastest of {COST_REPS} x {COST_STEPS} steps each, after {WARM} steps):")
         cost("shock-tnt-8.3kg", DEMO)
         cost("bubble-single", {"resolution.dx": 1.0e-3})
-        cost("bubble-single", {"resolution.dx": 1.0e-3}, P_ACTING)
+        acting("bubble-single", {"resolution.dx": 1.0e-3})
 
 
 if __name__ == "__main__":
