@@ -21,7 +21,7 @@ and what it costs a step.
   (so both see the same state and load; the fastest repetition of each, the least disturbed by a
   shared machine), on the demo scene and on the library bubble at 1 mm, with the share of the
   stages on which some water lay below p_cav (the others skip the lift); and the lift's kernel
-  timed alone on the bubble's stage, its cost where it acts.
+  timed alone on the bubble's stage near its maximum, where it acts.
 """
 
 from __future__ import annotations
@@ -168,29 +168,35 @@ def cost(name: str, over: dict) -> None:
           f"{counts['lifts']} of {counts['stages']} stages")
 
 
-def acting(name: str, over: dict) -> None:
-    """The lift's kernel timed alone on a step's stage (what every right-hand side pays where some
-    water lies below p_cav), against the whole step, alternating."""
+def acting(name: str, over: dict, t_warm: float) -> None:
+    """The lift's kernel timed alone on the stage at t_warm (the bubble near its maximum, its water
+    at its lowest pressure), with the model's p_cav and with a p_cav above every particle's
+    pressure (every water particle's mean computed: the kernel's worst case), against the whole
+    step, alternating."""
     st = Stepper(solver.build(cases.load(name, over)))
-    for _ in range(WARM):
-        st.step(1.0)
     m = st.model
-    lift, step = [], []
+    while m.t < t_warm:
+        st.step(1.0)
+    real, worst, step = [], [], []
+    acted = 0
     for _ in range(COST_REPS):
         s = st.stage(m.parts.y)  # the stage of the present state (a split or merge forgets the last)
-        p_cav = np.where(np.isfinite(m.cavitation), m.parts.p.max(), -np.inf)  # every water particle below it
-        t0 = time.perf_counter()
-        for _ in range(COST_STEPS):
-            cavitation.lift(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, st.h, m.parts.mat, p_cav)
-        lift.append((time.perf_counter() - t0) / COST_STEPS)
+        above = np.where(np.isfinite(m.cavitation), m.parts.p.max() + 1.0, -np.inf)
+        acted += int((cavitation.lift(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, st.h, m.parts.mat, m.cavitation) > 0).sum())
+        for p_cav, times in ((m.cavitation, real), (above, worst)):
+            t0 = time.perf_counter()
+            for _ in range(COST_STEPS):
+                cavitation.lift(s.n, s.ext, s.ph, s.kind, s.ptr, s.nbr, st.h, m.parts.mat, p_cav)
+            times.append((time.perf_counter() - t0) / COST_STEPS)
         t0 = time.perf_counter()
         for _ in range(COST_STEPS):
             st.step(1.0)
         step.append((time.perf_counter() - t0) / COST_STEPS)
-    per_step = 4 if st.integrator == "rk4" else 2
-    print(f"  {name} {over}: the lift's kernel {min(lift) * 1e3:.2f} ms a call, {per_step} calls a step "
-          f"({st.integrator}) against {min(step) * 1e3:.2f} ms a step: {100 * per_step * min(lift) / min(step):.1f} % "
-          "where it acts")
+    k = 4 if st.integrator == "rk4" else 2
+    print(f"  {name} {over} at t = {t_warm * 1e3:g} ms: {m.parts.n} particles, {acted / COST_REPS:.0f} lifted a stage; "
+          f"the lift's kernel {min(real) * 1e3:.2f} ms a call ({100 * k * min(real) / min(step):.1f} % of a "
+          f"{min(step) * 1e3:.1f} ms {st.integrator} step, {k} calls), with every mean computed {min(worst) * 1e3:.2f} ms "
+          f"({100 * k * min(worst) / min(step):.1f} %)")
 
 
 def main() -> None:
@@ -207,7 +213,7 @@ def main() -> None:
         print(f"\ncost (the fastest of {COST_REPS} x {COST_STEPS} steps each, after {WARM} steps):")
         cost("shock-tnt-8.3kg", DEMO)
         cost("bubble-single", {"resolution.dx": 1.0e-3})
-        acting("bubble-single", {"resolution.dx": 1.0e-3})
+        acting("bubble-single", {"resolution.dx": 1.0e-3}, 1.3e-3)
 
 
 if __name__ == "__main__":

@@ -232,7 +232,7 @@ class GasCells:
         tied = tied[np.lexsort((tied, -n_lo[tied]))]
         grown = np.cumsum(np.pi * (2.0 * n_lo[tied] + 1.0)) * dx**3 * self.sym
         volumes = v_lo + np.concatenate(([0.0], grown))  # with the first 0, 1, ... of them
-        k = int(np.searchsorted(volumes, v0))
+        k = min(int(np.searchsorted(volumes, v0)), volumes.size - 1)  # all of them: a body cut by the domain
         if k > 0 and volumes[k - 1] > 0.0 and v0 - volumes[k - 1] <= volumes[k] - v0:
             k -= 1
         self.n = n_lo.copy()

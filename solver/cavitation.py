@@ -23,14 +23,27 @@ from solver.kernel import w
 @threads.kernel()
 def lift(n, ext, ph, kind, ptr, nbr, h, mat, p_cav):
     """max(0, p_cav - <p>_i) of each real water particle of a cavitating material (module
-    docstring), 0 for the others."""
+    docstring), 0 for the others. A mean lies below p_cav only if some water particle in its
+    support does: a particle with none below the largest p_cav in its neighbour list is 0 without
+    the kernel sums."""
     x, z, pe, va = ext[X], ext[Z], ext[P], ext[V]
     out = np.zeros(n)
     r2max = 4.0 * h * h
     w0 = w(0.0, h)
+    pc_hi = -math.inf
+    for k in range(p_cav.shape[0]):
+        pc_hi = max(pc_hi, p_cav[k])
     for i in prange(n):
         pc = p_cav[mat[i]]
         if ph[i] != LIQUID or pc == -math.inf:
+            continue
+        tense = pe[i] < pc_hi
+        for s in range(ptr[i], ptr[i + 1]):
+            if tense:
+                break
+            j = nbr[s]
+            tense = pe[j] < pc_hi and kind[j] != WALL and ph[j] == LIQUID
+        if not tense:
             continue
         sw = w0 * va[i]
         sp = pe[i] * sw

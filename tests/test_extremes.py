@@ -54,9 +54,11 @@ def api(tmp_path):
     (shock(**{"charges": [{"mass": 8.3, "z": 0.0}, {"mass": 8.3, "z": 0.1}]}), "set.charges.1"),
     (bubble(**{"domain.mirror_z": 0.001, "domain.z_min": 0.001, "domain.walls": ["outer", "top"],
                "gauges.0.z": 0.01}), "set.bubbles.0.pressure"),
+    (bubble(**{"domain.mirror_z": 0.01, "domain.z_min": 0.01, "domain.walls": ["outer", "top"],
+               "gauges.0.z": 0.02}), "set.bubbles.0.pressure"),
     (shock(**{"gauges.0.r": 0.5 * R0}), "set.gauges.0.r"),
 ], ids=["cfl past the limit", "charge cut by the top wall", "charge outside the domain", "charges overlapping",
-        "bubble cut by the mirror plane", "gauge inside the charge"])
+        "bubble cut by the mirror plane", "bubble below the mirror plane", "gauge inside the charge"])
 def test_extreme_cells_refused_before_queueing(api, tmp_path, spec, field):
     name, overrides = spec
     response = api.post("/runs", json={"case": name, "set": overrides})

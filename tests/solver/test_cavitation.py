@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from solver import eos, kernel
-from solver.ghosts import C, MIRROR, P as PRESSURE
+from solver.ghosts import C, MIRROR, V, WALL, P as PRESSURE
 from solver.step import Stepper
 
 P_CAV = 2339.0
@@ -71,6 +71,24 @@ def test_noisy_water_in_tension_keeps_its_noise_about_a_mean_of_p_cav(water_mode
     expected = 1.0e6 - s_i * amplitude * residual
     assert np.all(np.abs((p - law)[inside] - expected[inside]) <= 5e-3 * amplitude)
 
+
+def test_the_lift_is_the_local_mean_everywhere_with_or_without_tension_nearby(water_model):
+    """Water at p_cav + 1 MPa cos(2 pi z / 0.1 m) plus a +-0.2 MPa checkerboard: bands in tension
+    and bands far above it. The lift of every real particle is max(0, p_cav - <p>_i) computed here
+    by brute force over all water entries of the stage within 2h (the kernel's shortcut for
+    particles with no tense neighbour changes nothing), to 1e-9 of the field's scale."""
+    p, law, stage, model = staged(water_model, lambda r, z, s: P_CAV + 1.0e6 * np.cos(2 * np.pi * z / 0.1) + 2.0e5 * s)
+    ext, n, h = stage.ext, stage.n, model.h
+    water = (stage.kind != WALL) & (stage.ph == eos.LIQUID)
+    p_law = np.zeros(ext.shape[1])  # the law's pressure of every water entry (the stage holds the lifted)
+    p_law[:n] = law
+    mirror = stage.kind == MIRROR
+    p_law[mirror] = law[stage.src[mirror]]
+    d = np.hypot(ext[0, :n, None] - ext[0, None, :], ext[1, :n, None] - ext[1, None, :])
+    wv = np.where((d < 2 * h) & water[None, :], np.vectorize(kernel.w)(d, h) * ext[V, None, :], 0.0)
+    mean = (wv * p_law[None, :]).sum(axis=1) / wv.sum(axis=1)
+    assert 0.2 < (mean < P_CAV).mean() < 0.8  # both kinds of particle
+    np.testing.assert_allclose(p - law, np.maximum(0.0, P_CAV - mean), rtol=0.0, atol=1e-9 * 1.0e6)
 
 def test_lifted_water_gets_the_sound_speed_of_its_lifted_pressure(water_model):
     """Mie-Grueneisen water stretched to 0.45 rho0 (p_law ~ -1.2 GPa), where the law's own
