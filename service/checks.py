@@ -147,10 +147,10 @@ def model_warnings(model) -> list[str]:
         out.append("water.cavitation_pressure is null: where bubbles merge and rebound the water can stand in "
                    "deep tension and tear, and a library pair blew up so without it; the default is "
                    f"{VAPOUR_PRESSURE:g} Pa, the vapour pressure at 20 C (docs/method.md §8)")
-    dom = getattr(model, "info", {}).get("domain") or {"walls": ["outer", "bottom", "top"], "z_mirror": None}
+    dom = model.info["domain"] if case.model == "sph" else None
     free = [w for w in ("outer", "bottom", "top")
-            if w not in dom["walls"] and not (w == "bottom" and dom["z_mirror"] is not None)]
-    if case.model == "sph" and case.charges and case.water.cavitation_pressure is None and free:
+            if w not in dom["walls"] and not (w == "bottom" and dom["z_mirror"] is not None)] if dom else []
+    if case.charges and case.water.cavitation_pressure is None and free:
         out.append(f"domain.walls: the water ends without a wall at the {' and '.join(free)} side, a free surface "
                    "that reflects the shock as a tension wave, and water.cavitation_pressure is null, so the water "
                    "there carries that tension (tens of MPa) where real water cavitates; the default is "
